@@ -1,0 +1,3 @@
+from kinsreplay.cli import main
+
+main()

@@ -1,0 +1,1 @@
+"""The KINS algorithms: pure numerics, no I/O.  Frames NED (navigation) and FRD (body); SI units."""
