@@ -1,0 +1,1 @@
+"""Simulation: trajectories and sensor error models for samples, tests and benchmarks."""
