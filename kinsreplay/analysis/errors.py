@@ -1,0 +1,217 @@
+"""Solution-minus-reference errors at the solution epochs, computed block by block.
+
+The reference (``/reference``: an MRK-32 GNSS attitude receiver or an aircraft's main INS, or
+the simulator's ``/truth``) comes at its own rate; it is interpolated linearly to each solution
+epoch (Groves, *Principles of GNSS, Inertial, and Multisensor Integrated Navigation Systems*,
+2nd ed., §15.1 on evaluating a navigation solution against a truth reference):
+
+* position (lat, lon, height) and NED velocity linearly; longitude across ±180° through its
+  wrapped difference;
+* roll and heading along their wrapped (shortest) difference, pitch linearly (Euler angles,
+  aerospace 3-2-1, body FRD to NED); the result wrapped back to roll (−π, π], heading [0, 2π);
+* no value (NaN) outside the reference's time span, or between two reference epochs more than
+  ``max_gap_s`` apart (a reference dropout is not bridged).
+
+Errors are the solution minus the interpolated reference (channel ``/nav/error``,
+``kins.NavError``): position in the local NED frame **at the reference position** (WGS-84,
+through ECEF, :func:`ned_at_origins`), velocity NED, attitude as Euler-angle
+differences with every angle wrapped to (−π, π]. Units SI (m, m/s, rad).
+
+:class:`ErrorStream` does this streaming: reference and solution records are pushed as they
+come (time-ordered within each channel); errors are returned for every solution epoch the
+reference already covers, so memory stays bounded by one block.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from kinsreplay.channels import NAV_ERROR, REFERENCE, empty_records
+
+TWO_PI = 2.0 * np.pi
+
+#: Reference fields interpolated linearly / as wrapped angles
+_LINEAR_FIELDS = ("lat_rad", "alt_m", "vn_mps", "ve_mps", "vd_mps", "pitch_rad")
+_ANGLE_FIELDS = ("lon_rad", "roll_rad", "heading_rad")
+
+
+def wrap_pi(x: np.ndarray | float) -> np.ndarray:
+    """Angles (rad) wrapped to (−π, π]."""
+    x = np.asarray(x, dtype=np.float64)
+    return x - TWO_PI * np.ceil((x - np.pi) / TWO_PI)
+
+
+def wrap_2pi(x: np.ndarray | float) -> np.ndarray:
+    """Angles (rad) wrapped to [0, 2π)."""
+    y = np.mod(np.asarray(x, dtype=np.float64), TWO_PI)
+    return np.where(y >= TWO_PI, 0.0, y)
+
+
+def clean_reference(ref: np.ndarray) -> tuple[np.ndarray, int]:
+    """Reference records with strictly increasing, finite times; returns (records, dropped)."""
+    t = ref["time_s"]
+    keep = np.isfinite(t)
+    if keep.any():
+        # strictly increasing: drop records not later than the running maximum before them
+        tt = np.where(keep, t, -np.inf)
+        prev_max = np.concatenate(([-np.inf], np.maximum.accumulate(tt)[:-1]))
+        keep &= tt > prev_max
+    return ref[keep], int(len(ref) - keep.sum())
+
+
+def interpolate_reference(ref: np.ndarray, t: np.ndarray, max_gap_s: float) -> np.ndarray:
+    """The reference (``kins.Reference`` records, strictly increasing time) at times ``t`` (s).
+
+    Returns ``kins.Reference`` records with ``time_s = t``; NaN outside the reference's span or
+    across a gap longer than ``max_gap_s`` seconds.
+    """
+    t = np.asarray(t, dtype=np.float64)
+    out = empty_records(REFERENCE, len(t))
+    out["time_s"] = t
+    n = len(ref)
+    if n == 0 or len(t) == 0:
+        return out
+    rt = ref["time_s"]
+    i = np.searchsorted(rt, t, side="right") - 1          # left neighbour
+    exact_last = (i == n - 1) & (t == rt[n - 1])
+    valid = (i >= 0) & ((i < n - 1) | exact_last)
+    i0 = np.clip(i, 0, max(n - 2, 0))
+    i1 = np.minimum(i0 + 1, n - 1)
+    if n == 1:
+        i0 = i1 = np.zeros(len(t), dtype=np.intp)
+    span = rt[i1] - rt[i0]
+    valid &= span <= max_gap_s
+    with np.errstate(invalid="ignore", divide="ignore"):
+        w = np.where(span > 0, (t - rt[i0]) / np.where(span > 0, span, 1.0), 0.0)
+    w = np.where(exact_last, 1.0, w)
+    at_left = w == 0.0
+    at_right = w == 1.0
+    for name in _LINEAR_FIELDS + _ANGLE_FIELDS:
+        a0 = ref[name][i0]
+        a1 = ref[name][i1]
+        d = a1 - a0
+        if name in _ANGLE_FIELDS:
+            d = wrap_pi(d)
+        v = a0 + w * d
+        v = np.where(at_left, a0, np.where(at_right, a1, v))
+        if name == "lon_rad" or name == "roll_rad":
+            v = wrap_pi(v)
+        elif name == "heading_rad":
+            v = wrap_2pi(v)
+        out[name] = np.where(valid, v, np.nan)
+    return out
+
+
+def ned_at_origins(lat: np.ndarray, lon: np.ndarray, h: np.ndarray, lat0: np.ndarray, lon0: np.ndarray,
+                   h0: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """North, east, down (m) of points (lat, lon, h) each in the NED frame at its own origin.
+
+    Exact: the ECEF difference (WGS-84, :func:`kinsreplay.nav.earth.geodetic_to_ecef`) resolved
+    in NED at the origin with C_e^n (Groves eq. 2.150), element by element. (The earth module's
+    ``geodetic_to_ned`` takes one origin for all points; a reference moves.)
+    """
+    from kinsreplay.nav.earth import geodetic_to_ecef
+
+    x, y, z = geodetic_to_ecef(lat, lon, h)
+    x0, y0, z0 = geodetic_to_ecef(lat0, lon0, h0)
+    dx, dy, dz = x - x0, y - y0, z - z0
+    sl, cl = np.sin(lat0), np.cos(lat0)
+    so, co = np.sin(lon0), np.cos(lon0)
+    north = -sl * co * dx - sl * so * dy + cl * dz
+    east = -so * dx + co * dy
+    down = -cl * co * dx - cl * so * dy - sl * dz
+    return north, east, down
+
+
+def solution_errors(sol: np.ndarray, ref_at: np.ndarray) -> np.ndarray:
+    """``kins.NavError`` records: solution (``kins.NavSolution``) minus the reference at its epochs.
+
+    Position errors in NED (m) at the reference position; velocity errors NED (m/s); attitude
+    errors as wrapped Euler-angle differences (rad, (−π, π]). NaN where the reference is NaN.
+    """
+    n = len(sol)
+    err = empty_records(NAV_ERROR, n)
+    err["time_s"] = sol["time_s"]
+    if n == 0:
+        return err
+    ok = np.isfinite(ref_at["lat_rad"]) & np.isfinite(ref_at["lon_rad"]) & np.isfinite(ref_at["alt_m"])
+    if ok.any():
+        north, east, down = ned_at_origins(
+            sol["lat_rad"][ok], sol["lon_rad"][ok], sol["alt_m"][ok],
+            ref_at["lat_rad"][ok], ref_at["lon_rad"][ok], ref_at["alt_m"][ok],
+        )
+        err["north_m"][ok] = north
+        err["east_m"][ok] = east
+        err["down_m"][ok] = down
+        err["horizontal_m"] = np.hypot(err["north_m"], err["east_m"])
+    for name in ("vn_mps", "ve_mps", "vd_mps"):
+        err[name] = sol[name] - ref_at[name]
+    for name in ("roll_rad", "pitch_rad", "heading_rad"):
+        err[name] = wrap_pi(sol[name] - ref_at[name])
+    return err
+
+
+class ErrorStream:
+    """Streaming solution errors: push reference and solution blocks, get errors back.
+
+    Both channels must be pushed in time order (the reference is cleaned of non-increasing
+    epochs, counted in ``reference_dropped``). ``push_solution`` returns the solution records
+    whose epochs the reference already covers together with their errors; the rest wait for
+    more reference (or for :meth:`finish`, which gives them NaN beyond the reference's end).
+    """
+
+    def __init__(self, max_gap_s: float) -> None:
+        self.max_gap_s = float(max_gap_s)
+        self._ref: np.ndarray = empty_records(REFERENCE, 0)
+        self._pending: np.ndarray | None = None
+        self._last_ref_t = -np.inf
+        self.reference_dropped = 0
+        self.reference_count = 0
+        #: the reference interpolated to the epochs of the last records returned
+        self.last_reference: np.ndarray = empty_records(REFERENCE, 0)
+
+    def push_reference(self, ref: np.ndarray) -> None:
+        """Add reference records (``kins.Reference``), later than those pushed before."""
+        if len(ref) == 0:
+            return
+        n_in = len(ref)
+        ref = ref[ref["time_s"] > self._last_ref_t]
+        ref, _ = clean_reference(ref)
+        self.reference_dropped += n_in - len(ref)
+        if len(ref) == 0:
+            return
+        self.reference_count += len(ref)
+        self._ref = np.concatenate([self._ref, ref])
+        self._last_ref_t = float(self._ref["time_s"][-1])
+
+    def push_solution(self, sol: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Add solution records; return (solution records ready, their ``kins.NavError`` records)."""
+        if self._pending is not None and len(self._pending):
+            sol = np.concatenate([self._pending, sol])
+        if len(sol) == 0:
+            self._pending = sol
+            return sol, empty_records(NAV_ERROR, 0)
+        n_ready = int(np.searchsorted(sol["time_s"], self._last_ref_t, side="right"))
+        ready, self._pending = sol[:n_ready], sol[n_ready:]
+        return ready, self._errors(ready)
+
+    def finish(self) -> tuple[np.ndarray, np.ndarray]:
+        """The solution records still waiting, with their errors (NaN past the reference's end)."""
+        sol = self._pending if self._pending is not None else None
+        self._pending = None
+        if sol is None or len(sol) == 0:
+            from kinsreplay.channels import NAV_SOLUTION
+
+            return empty_records(NAV_SOLUTION, 0), empty_records(NAV_ERROR, 0)
+        return sol, self._errors(sol)
+
+    def _errors(self, sol: np.ndarray) -> np.ndarray:
+        self.last_reference = interpolate_reference(self._ref, sol["time_s"], self.max_gap_s)
+        if len(sol) == 0:
+            return empty_records(NAV_ERROR, 0)
+        err = solution_errors(sol, self.last_reference)
+        # keep only the reference epoch just before the last solution epoch handled, onwards
+        k = int(np.searchsorted(self._ref["time_s"], sol["time_s"][-1], side="right")) - 1
+        if k > 0:
+            self._ref = self._ref[k:]
+        return err
