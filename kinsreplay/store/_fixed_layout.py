@@ -1,0 +1,159 @@
+"""Vectorised encoder and decoder of MCAP chunk records for fixed-layout protobuf channels.
+
+Follows the MCAP specification (https://mcap.dev/spec): a chunk's uncompressed records are
+a sequence of ``opcode u8 | length u64 | body``; a Message record body is
+``channel_id u16 | sequence u32 | log_time u64 | publish_time u64 | data``, all little endian.
+The payload layout is the one of :class:`kinsreplay.store.schemas.FixedLayout`.
+
+Encoding is pure numpy (one packed structured array per chunk, filled column by column).
+Decoding scans the record framing with a numba kernel (any records, any channel mix, as
+other writers produce), then gathers the payloads of one channel into a contiguous array
+that is viewed through the packed payload dtype; a channel whose payloads do not have the
+fixed length or tag bytes (a file from a writer that drops zero fields) is reported so the
+caller falls back to the protobuf decoder.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+from kinsreplay.store.schemas import MESSAGE_HEADER_SIZE, FixedLayout
+
+OPCODE_MESSAGE = 0x05
+
+
+def log_times_ns(time_s: np.ndarray) -> np.ndarray:
+    """MCAP log times (uint64 ns) from recording times in seconds: ``round(time_s * 1e9)``."""
+    return np.rint(np.asarray(time_s, dtype=np.float64) * 1e9).astype(np.uint64)
+
+
+def encode_messages(
+    layout: FixedLayout, records: np.ndarray, log_time: np.ndarray, channel_id: int, sequence0: int
+) -> np.ndarray:
+    """Message records (header + fixed-layout payload) of ``records``, as one flat uint8 array.
+
+    Args:
+        layout: the channel's fixed layout.
+        records: structured array of ``layout.dtype``.
+        log_time: uint64 ns, one per record (also used as publish time).
+        channel_id: MCAP channel id.
+        sequence0: sequence number of the first record (incremented per message, mod 2**32).
+    """
+    rec_dtype = layout.message_record_dtype()
+    n = len(records)
+    out = np.empty(n, dtype=rec_dtype)
+    raw = out.view(np.uint8).reshape(n, rec_dtype.itemsize)
+    raw[:, MESSAGE_HEADER_SIZE:] = layout.template
+    out["opcode"] = OPCODE_MESSAGE
+    out["length"] = rec_dtype.itemsize - 9
+    out["channel_id"] = channel_id
+    out["sequence"] = (np.arange(sequence0, sequence0 + n, dtype=np.uint64) & 0xFFFFFFFF).astype(np.uint32)
+    out["log_time"] = log_time
+    out["publish_time"] = log_time
+    for name in layout.dtype.names:
+        out["p_" + name] = records[name]
+    return raw.reshape(-1)
+
+
+@numba.njit(cache=True)
+def _scan_messages(buf: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, int]:
+    """Walk the records of an uncompressed chunk.
+
+    Returns (payload_start int64, payload_len int64, channel_id int64, log_time uint64, status)
+    for every Message record; status 0 = well formed, else the byte offset + 1 of the first
+    record that runs past the end of the buffer or is too short for a message header.
+    """
+    n_bytes = buf.shape[0]
+    # upper bound on the number of messages: every record is at least 9 bytes
+    cap = n_bytes // 9 + 1
+    starts = np.empty(cap, dtype=np.int64)
+    lens = np.empty(cap, dtype=np.int64)
+    chans = np.empty(cap, dtype=np.int64)
+    times = np.empty(cap, dtype=np.uint64)
+    pos = 0
+    k = 0
+    status = 0
+    while pos < n_bytes:
+        if pos + 9 > n_bytes:
+            status = pos + 1
+            break
+        op = buf[pos]
+        length = np.uint64(0)
+        for i in range(8):
+            length |= np.uint64(buf[pos + 1 + i]) << np.uint64(8 * i)
+        body = pos + 9
+        if length > np.uint64(n_bytes - body):
+            status = pos + 1
+            break
+        end = body + np.int64(length)
+        if op == OPCODE_MESSAGE:
+            if length < np.uint64(MESSAGE_HEADER_SIZE - 9):
+                status = pos + 1
+                break
+            chans[k] = np.int64(buf[body]) | (np.int64(buf[body + 1]) << 8)
+            t = np.uint64(0)
+            for i in range(8):
+                t |= np.uint64(buf[body + 6 + i]) << np.uint64(8 * i)
+            times[k] = t
+            starts[k] = body + 22
+            lens[k] = end - (body + 22)
+            k += 1
+        pos = end
+    return starts[:k], lens[:k], chans[:k], times[:k], status
+
+
+@numba.njit(cache=True)
+def _gather_fixed(
+    buf: np.ndarray, starts: np.ndarray, size: int, tag_pos: np.ndarray, tag_val: np.ndarray
+) -> tuple[np.ndarray, bool]:
+    """Copy ``size`` payload bytes from each start into an (n, size) array; check tag bytes."""
+    n = starts.shape[0]
+    out = np.empty((n, size), dtype=np.uint8)
+    ok = True
+    for r in range(n):
+        s = starts[r]
+        for j in range(size):
+            out[r, j] = buf[s + j]
+        for j in range(tag_pos.shape[0]):
+            if out[r, tag_pos[j]] != tag_val[j]:
+                ok = False
+    return out, ok
+
+
+class ChunkMessages:
+    """The Message records of one uncompressed chunk, indexed by channel."""
+
+    def __init__(self, data: bytes | bytearray | memoryview) -> None:
+        self.buf = np.frombuffer(data, dtype=np.uint8)
+        starts, lens, chans, times, status = _scan_messages(self.buf)
+        self.status = int(status)
+        self.starts = starts
+        self.lens = lens
+        self.chans = chans
+        self.times = times
+
+    def select(self, channel_id: int) -> np.ndarray:
+        """Indices (in chunk order) of the messages of ``channel_id``."""
+        return np.flatnonzero(self.chans == channel_id)
+
+    def decode_fixed(self, layout: FixedLayout, idx: np.ndarray) -> np.ndarray | None:
+        """Records of the messages ``idx`` as ``layout.dtype``, or None if any message does not
+        have the exact fixed layout (caller falls back to the protobuf decoder)."""
+        if len(idx) and not np.all(self.lens[idx] == layout.payload_size):
+            return None
+        payload, ok = _gather_fixed(
+            self.buf, self.starts[idx], layout.payload_size, layout.tag_positions, layout.tag_values
+        )
+        if not ok:
+            return None
+        packed = payload.reshape(-1).view(layout.payload_dtype)
+        out = np.empty(len(idx), dtype=layout.dtype)
+        for name in layout.dtype.names:
+            out[name] = packed[name]
+        return out
+
+    def payload(self, i: int) -> bytes:
+        """The raw serialized payload of message ``i``."""
+        s = int(self.starts[i])
+        return self.buf[s : s + int(self.lens[i])].tobytes()
