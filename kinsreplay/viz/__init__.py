@@ -1,0 +1,1 @@
+"""Rerun output of a replay: :class:`kinsreplay.viz.rerun_writer.RerunWriter`."""
