@@ -104,21 +104,37 @@ def _scan_messages(buf: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray,
 
 
 @numba.njit(cache=True)
-def _gather_fixed(
-    buf: np.ndarray, starts: np.ndarray, size: int, tag_pos: np.ndarray, tag_val: np.ndarray
-) -> tuple[np.ndarray, bool]:
-    """Copy ``size`` payload bytes from each start into an (n, size) array; check tag bytes."""
-    n = starts.shape[0]
-    out = np.empty((n, size), dtype=np.uint8)
-    ok = True
-    for r in range(n):
+def _extract_fixed(
+    buf: np.ndarray,
+    starts: np.ndarray,
+    tag_pos: np.ndarray,
+    tag_val: np.ndarray,
+    src_off: np.ndarray,
+    dst_off: np.ndarray,
+    width: np.ndarray,
+    out: np.ndarray,
+) -> bool:
+    """Copy each field's value bytes from the payloads at ``starts`` into the record rows of
+    ``out`` (n, itemsize) uint8, in one pass; False as soon as a tag byte is not the expected one."""
+    for r in range(starts.shape[0]):
         s = starts[r]
-        for j in range(size):
-            out[r, j] = buf[s + j]
         for j in range(tag_pos.shape[0]):
-            if out[r, tag_pos[j]] != tag_val[j]:
-                ok = False
-    return out, ok
+            if buf[s + tag_pos[j]] != tag_val[j]:
+                return False
+        for f in range(src_off.shape[0]):
+            a = s + src_off[f]
+            d = dst_off[f]
+            if width[f] == 8:
+                # byte-wise little-endian assemble/store; LLVM merges these into one 8-byte move
+                v = np.uint64(0)
+                for b in range(8):
+                    v |= np.uint64(buf[a + b]) << np.uint64(8 * b)
+                for b in range(8):
+                    out[r, d + b] = np.uint8((v >> np.uint64(8 * b)) & np.uint64(0xFF))
+            else:
+                for b in range(width[f]):
+                    out[r, d + b] = buf[a + b]
+    return True
 
 
 class ChunkMessages:
@@ -137,21 +153,28 @@ class ChunkMessages:
         """Indices (in chunk order) of the messages of ``channel_id``."""
         return np.flatnonzero(self.chans == channel_id)
 
-    def decode_fixed(self, layout: FixedLayout, idx: np.ndarray) -> np.ndarray | None:
-        """Records of the messages ``idx`` as ``layout.dtype``, or None if any message does not
-        have the exact fixed layout (caller falls back to the protobuf decoder)."""
-        if len(idx) and not np.all(self.lens[idx] == layout.payload_size):
+    def decode_fixed(
+        self, layout: FixedLayout, idx: np.ndarray, out: np.ndarray | None = None
+    ) -> np.ndarray | None:
+        """Records of the messages ``idx`` as ``layout.dtype`` (written into ``out`` if given, a
+        contiguous array of ``len(idx)`` records), or None if any message does not have the
+        exact fixed layout (the caller then falls back to the protobuf decoder)."""
+        n = len(idx)
+        if n and not np.all(self.lens[idx] == layout.payload_size):
             return None
-        payload, ok = _gather_fixed(
-            self.buf, self.starts[idx], layout.payload_size, layout.tag_positions, layout.tag_values
+        if out is None:
+            out = np.empty(n, dtype=layout.dtype)
+        ok = _extract_fixed(
+            self.buf,
+            self.starts[idx],
+            layout.tag_positions,
+            layout.tag_values,
+            layout.value_offsets,
+            layout.record_offsets,
+            layout.value_widths,
+            out.view(np.uint8).reshape(n, layout.dtype.itemsize),
         )
-        if not ok:
-            return None
-        packed = payload.reshape(-1).view(layout.payload_dtype)
-        out = np.empty(len(idx), dtype=layout.dtype)
-        for name in layout.dtype.names:
-            out[name] = packed[name]
-        return out
+        return out if ok else None
 
     def payload(self, i: int) -> bytes:
         """The raw serialized payload of message ``i``."""

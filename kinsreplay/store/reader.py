@@ -19,6 +19,7 @@ import struct
 import zlib
 from collections.abc import Iterator
 from dataclasses import dataclass
+from functools import cache
 from typing import Any, BinaryIO
 
 import numpy as np
@@ -356,9 +357,8 @@ class McapReader:
         data = memoryview(rec)[b.pos : b.pos + dlen]
         try:
             if compression == "zstd":
-                import zstandard
 
-                raw: Any = zstandard.ZstdDecompressor().decompress(data, max_output_size=usize)
+                raw: Any = _zstd_decompressor().decompress(data, max_output_size=usize)
             elif compression == "lz4":
                 import lz4.frame
 
@@ -391,26 +391,49 @@ class McapReader:
         out.sort(key=lambda i: (self._chunks[i].start, self._chunks[i].offset))
         return out
 
+    def _select(
+        self, cm: ChunkMessages, cid: int, start_ns: int = 0, end_ns: int | None = None
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """(message indices in log-time order, their log times ns) of channel ``cid`` in a chunk,
+        restricted to ``start_ns <= t < end_ns``."""
+        idx = cm.select(cid)
+        lt = cm.times[idx]
+        if len(lt) > 1 and np.any(lt[1:] < lt[:-1]):
+            order = np.argsort(lt, kind="stable")
+            idx, lt = idx[order], lt[order]
+        if start_ns > 0 or end_ns is not None:
+            a = int(np.searchsorted(lt, np.uint64(start_ns), side="left"))
+            b = len(lt) if end_ns is None else int(np.searchsorted(lt, np.uint64(end_ns), side="left"))
+            idx, lt = idx[a:b], lt[a:b]
+        return idx, lt
+
+    def _fixed_of(self, ch: _ChannelRec) -> Any:
+        schema = self.schemas.get(ch.schema_id)
+        if schema is None or schema.encoding != "protobuf" or ch.message_encoding != "protobuf":
+            return None
+        if schema.name not in _known_schemas():
+            return None
+        return fixed_layout(schema.name)
+
+    def _records(
+        self, cm: ChunkMessages, idx: np.ndarray, ch: _ChannelRec, layout: Any, out: np.ndarray | None = None
+    ) -> np.ndarray:
+        """Records of messages ``idx`` (fast path, else the protobuf decoder), into ``out`` if given."""
+        recs = cm.decode_fixed(layout, idx, out)
+        if recs is None:
+            recs = self._decode_protobuf(cm, idx, ch, layout)
+            if out is not None:
+                out[:] = recs
+                recs = out
+        return recs
+
     def _decode(self, cm: ChunkMessages, cid: int) -> tuple[np.ndarray, Any, list[bytes] | None]:
         """(log_time ns, records or None, payloads or None) of channel ``cid`` in a chunk, time order."""
-        idx = cm.select(cid)
-        order = np.argsort(cm.times[idx], kind="stable")
-        if len(order) and not np.all(order == np.arange(len(order))):
-            idx = idx[order]
-        log_time = cm.times[idx]
+        idx, log_time = self._select(cm, cid)
         ch = self.channels[cid]
-        schema = self.schemas.get(ch.schema_id)
-        layout = None
-        if schema is not None and schema.encoding == "protobuf" and ch.message_encoding == "protobuf":
-            try:
-                layout = fixed_layout(schema.name)
-            except KeyError:
-                layout = None
+        layout = self._fixed_of(ch)
         if layout is not None:
-            recs = cm.decode_fixed(layout, idx)
-            if recs is None:
-                recs = self._decode_protobuf(cm, idx, ch, layout)
-            return log_time, recs, None
+            return log_time, self._records(cm, idx, ch, layout), None
         return log_time, None, [cm.payload(int(i)) for i in idx]
 
     def _decode_protobuf(
@@ -546,28 +569,30 @@ class McapReader:
         ch = self._channel_for(topic)
         layout = self._layout(ch)
         start_ns = 0 if start_s is None else max(0, int(round(start_s * 1e9)))
-        end_ns = None if end_s is None else int(round(end_s * 1e9))
-        pieces: list[np.ndarray] = []
-        times: list[np.ndarray] = []
+        end_ns = None if end_s is None else max(0, int(round(end_s * 1e9)))
+        # decode chunk by chunk straight into one output array (np.empty is lazily committed)
+        capacity = max(self.topics()[topic].count, 1)
+        out = np.empty(capacity, dtype=layout.dtype)
+        times = np.empty(capacity, dtype=np.uint64)
+        pos = 0
         for i in self._chunks_of(ch.id, start_ns, end_ns):
             cm = self._load(i)
             if cm is None:
                 continue
-            lt, recs, _ = self._decode(cm, ch.id)
-            keep = lt >= np.uint64(start_ns)
-            if end_ns is not None:
-                keep &= lt < np.uint64(end_ns)
-            if not keep.all():
-                lt, recs = lt[keep], recs[keep]
-            pieces.append(recs)
-            times.append(lt)
-        if not pieces:
-            return np.empty(0, dtype=layout.dtype)
-        out = np.concatenate(pieces) if len(pieces) > 1 else pieces[0]
-        if len(pieces) > 1:
-            t = np.concatenate(times)
-            if np.any(t[1:] < t[:-1]):
-                out = out[np.argsort(t, kind="stable")]
+            idx, lt = self._select(cm, ch.id, start_ns, end_ns)
+            k = len(idx)
+            if pos + k > len(out):  # statistics undercounted (another writer): grow
+                grow = max(pos + k, 2 * len(out))
+                out = np.concatenate([out[:pos], np.empty(grow - pos, dtype=layout.dtype)])
+                times = np.concatenate([times[:pos], np.empty(grow - pos, dtype=np.uint64)])
+            self._records(cm, idx, ch, layout, out[pos : pos + k])
+            times[pos : pos + k] = lt
+            pos += k
+        out, times = out[:pos], times[:pos]
+        if pos > 1 and np.any(times[1:] < times[:-1]):
+            out = out[np.argsort(times, kind="stable")]
+        elif pos < capacity // 2:
+            out = out.copy()
         return out
 
     def _layout(self, ch: _ChannelRec) -> Any:
@@ -689,3 +714,10 @@ def _known_schemas() -> set[str]:
 
 
 __all__ = ["ChannelInfo", "McapReader"]
+
+
+@cache
+def _zstd_decompressor() -> Any:
+    import zstandard
+
+    return zstandard.ZstdDecompressor()

@@ -55,6 +55,9 @@ class FixedLayout:
         tag_positions: byte offsets of the tag bytes within the payload.
         tag_values: the expected tag byte at each of those offsets.
         template: one payload with the tags filled in and zero values.
+        value_offsets: byte offset of each field's value within the payload.
+        record_offsets: byte offset of each field within a ``dtype`` record.
+        value_widths: bytes of each field's value (8 or 4).
     """
 
     schema_name: str
@@ -64,6 +67,9 @@ class FixedLayout:
     tag_positions: np.ndarray
     tag_values: np.ndarray
     template: np.ndarray
+    value_offsets: np.ndarray
+    record_offsets: np.ndarray
+    value_widths: np.ndarray
 
     def message_record_dtype(self) -> np.dtype:
         """Packed dtype of one whole MCAP message record (header + payload) in a chunk."""
@@ -125,6 +131,9 @@ def fixed_layout(schema_name: str) -> FixedLayout | None:
         tag_positions=np.asarray(tag_pos, dtype=np.int64),
         tag_values=np.asarray(tag_val, dtype=np.uint8),
         template=template,
+        value_offsets=np.asarray([payload_dtype.fields[n][1] for n in dtype.names], dtype=np.int64),
+        record_offsets=np.asarray([dtype.fields[n][1] for n in dtype.names], dtype=np.int64),
+        value_widths=np.asarray([dtype[n].itemsize for n in dtype.names], dtype=np.int64),
     )
 
 
