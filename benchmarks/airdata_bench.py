@@ -62,20 +62,25 @@ def simulate_air(p: dict[str, np.ndarray], sensors: dict, rng: np.random.Generat
     mach = p["tas"] / atm.speed_of_sound(T)
     pt_true = ad.total_pressure(mach, ps_true)
     alpha = 1.0 - np.exp(-1.0 / (fs * sensors["lag_s"]))
-    lag = (lambda x: lfilter([alpha], [1.0, alpha - 1.0], x, zi=[x[0] * (1.0 - alpha)])[0])
+
+    def lag(x: np.ndarray) -> np.ndarray:
+        return lfilter([alpha], [1.0, alpha - 1.0], x, zi=[x[0] * (1.0 - alpha)])[0]
+
+    n = len(p["t"])
     rec = empty_records(AIR, len(p["t"]))
     rec["time_s"] = p["t"]
-    rec["p_static_pa"] = lag(ps_true) + sensors["static_bias_pa"] + sensors["static_noise_pa"] * rng.standard_normal(
-        len(p["t"]))
+    rec["p_static_pa"] = lag(ps_true) + sensors["static_bias_pa"] \
+        + sensors["static_noise_pa"] * rng.standard_normal(n)
     rec["p_total_pa"] = lag(pt_true) + sensors["total_bias_pa"] * rng.choice([-1.0, 1.0]) \
-        + sensors["total_noise_pa"] * rng.standard_normal(len(p["t"]))
-    rec["t_air_k"] = T * (1.0 + 0.2 * mach**2) + sensors["temp_noise_k"] * rng.standard_normal(len(p["t"]))
+        + sensors["total_noise_pa"] * rng.standard_normal(n)
+    rec["t_air_k"] = T * (1.0 + 0.2 * mach**2) + sensors["temp_noise_k"] * rng.standard_normal(n)
     return rec
 
 
 def two_sigma(err: np.ndarray) -> tuple[float, float, float]:
     e = err[np.isfinite(err)]
-    return 2.0 * float(np.sqrt(np.mean(e**2))), float(np.percentile(np.abs(e), 95.45)), float(np.max(np.abs(e)))
+    rms = float(np.sqrt(np.mean(e**2)))
+    return 2.0 * rms, float(np.percentile(np.abs(e), 95.45)), float(np.max(np.abs(e)))
 
 
 def main() -> None:
@@ -93,7 +98,8 @@ def main() -> None:
                                                       atm.pressure(H)) - atm.pressure(H))
     print("air data benchmark: simulated flight, standard atmosphere, no wind, "
           f"{len(air)} samples at {fs:.0f} Hz ({prof['t'][-1] / 60:.1f} min), seed {args.seed}")
-    print(f"  transducers: static bias {sensors['static_bias_pa']} Pa, noise {sensors['static_noise_pa']} Pa; "
+    print(f"  transducers: static bias {sensors['static_bias_pa']} Pa, "
+          f"noise {sensors['static_noise_pa']} Pa; "
           f"total bias +-{sensors['total_bias_pa']} Pa, noise {sensors['total_noise_pa']} Pa; "
           f"line lag {sensors['lag_s'] * 1000:.0f} ms; temperature noise {sensors['temp_noise_k']} K")
     print("  profile: climb 10 m/s to 3 km, four +-300 m steps at 15 m/s (12 s ramps, up to 2 m/s^2), "
@@ -120,7 +126,8 @@ def main() -> None:
         sigma_h = sensors["static_noise_pa"] / (float(atm.density(3000.0)) * atm.G0)
         lag_unit = "s" if order == 2 else "s^2"
         label = f"order {order}, omega {omega} rad/s"
-        print(f"  {label:<28} {ias_2s * 3.6:>14.3f} {vz_2s:>9.3f} {vz_p:>9.3f} {vz_max:>7.2f} {vz_steady:>10.3f} "
+        print(f"  {label:<28} {ias_2s * 3.6:>14.3f} {vz_2s:>9.3f} {vz_p:>9.3f} {vz_max:>7.2f} "
+              f"{vz_steady:>10.3f} "
               f"{f.lag_s():>5.2f} {lag_unit:<3}{f.noise_std(sigma_h, 1 / fs):>8.3f} {wall:>8.1f}")
     print("  targets: IAS 2 sigma <= 1.75 km/h (paper 3.5), vertical speed 2 sigma <= 0.2 m/s (paper 0.4)")
     print("  lag: speed error per m/s^2 of vertical acceleration (order 2) or per m/s^3 of jerk (order 3); "

@@ -99,7 +99,8 @@ def test_sanity_limits_flag_and_count() -> None:
     # Pt 10 Pa below Ps at rest is within the tolerance: q_c = 0
     assert out["ias_mps"][6] == 0.0
     # no Pt: altitudes but no airspeeds
-    assert np.isnan(out["ias_mps"][7]) and np.isfinite(out["h_abs_m"][7]) and out["flags"][7] & ad.FLAG_NO_TOTAL
+    assert np.isnan(out["ias_mps"][7]) and np.isfinite(out["h_abs_m"][7])
+    assert out["flags"][7] & ad.FLAG_NO_TOTAL
     c = comp.counts
     assert (c["read"], c["valid"], c["invalid"]) == (8, 3, 5)
     assert c["invalid_static_range"] == 1 and c["invalid_total_below_static"] == 1
@@ -145,7 +146,8 @@ def test_vertical_speed_on_noisy_climb(order: int) -> None:
     sensors = cfg["sensors"]["air"]
     rng = np.random.default_rng(7)
     t, h, v = _climb_profile()
-    ps = atm.pressure(h) + sensors["static_bias_pa"] + sensors["static_noise_pa"] * rng.standard_normal(t.size)
+    noise = sensors["static_noise_pa"] * rng.standard_normal(t.size)
+    ps = atm.pressure(h) + sensors["static_bias_pa"] + noise
     comp = ad.AirDataComputer(cfg)
     # three blocks: state carried across them
     parts = [comp.process(_air(t[s], ps[s], ps[s])) for s in np.array_split(np.arange(t.size), 3)]

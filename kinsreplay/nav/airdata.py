@@ -208,7 +208,8 @@ class AirDataComputer:
         mach = np.where(ok & has_pt, mach_from_excess(np.where(ok, excess, np.nan)), np.nan)
         ias = np.where(ok & has_pt, indicated_airspeed(np.where(ok, qc, np.nan)), np.nan)
         t_meas = ok & has_t & has_pt
-        t_static = np.where(t_meas, static_temperature(tt, mach, c["recovery_factor"]), atm.temperature(h_abs))
+        t_std = atm.temperature(h_abs)
+        t_static = np.where(t_meas, static_temperature(tt, mach, c["recovery_factor"]), t_std)
         tas = mach * atm.speed_of_sound(t_static)
 
         _, vz_geopot, _ = self.vz_filter.process(air["time_s"], h_abs, ok)
