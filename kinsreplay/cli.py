@@ -27,6 +27,7 @@ app = typer.Typer(
 
 #: top-level commands: (name, module); the module defines ``command``
 COMMANDS: list[tuple[str, str]] = [
+    ("info", "kinsreplay.commands.info"),
 ]
 #: command groups: (name, module); the module defines ``app`` (a typer.Typer)
 GROUPS: list[tuple[str, str]] = [
