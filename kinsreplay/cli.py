@@ -32,6 +32,7 @@ COMMANDS: list[tuple[str, str]] = [
 #: command groups: (name, module); the module defines ``app`` (a typer.Typer)
 GROUPS: list[tuple[str, str]] = [
     ("config", "kinsreplay.commands.config_cmd"),
+    ("import", "kinsreplay.commands.import_cmd"),
 ]
 
 _state = {"debug": False}

@@ -10,6 +10,7 @@ file, the line and the reason instead.  Nothing is dropped silently.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from kinsreplay.errors import InputError
@@ -151,5 +152,7 @@ class ImportReport:
 
         out = {"format": self.format}
         for i, s in enumerate(self.sources):
-            out[f"source{i}"] = json.dumps(s.to_dict(), sort_keys=True)
+            d = s.to_dict()
+            d["source"] = Path(s.source).name  # not the path: the output must not depend on it
+            out[f"source{i}"] = json.dumps(d, sort_keys=True)
         return out
