@@ -28,6 +28,7 @@ app = typer.Typer(
 #: top-level commands: (name, module); the module defines ``command``
 COMMANDS: list[tuple[str, str]] = [
     ("info", "kinsreplay.commands.info"),
+    ("batch", "kinsreplay.commands.batch"),
 ]
 #: command groups: (name, module); the module defines ``app`` (a typer.Typer)
 GROUPS: list[tuple[str, str]] = [
