@@ -1,0 +1,477 @@
+"""The compiled per-block loop shared by the INS/GNSS and baro-inertial filters (private).
+
+One kernel call integrates a block of IMU samples with B's ``strapdown_step`` (bias-corrected
+increments), propagates the 15-state error covariance at a decimated rate (the transition
+matrix built from the mean specific force of the interval, :func:`kinsreplay.nav.kalman.discretize`),
+applies the due measurement updates (models of :mod:`kinsreplay.nav.measurements`, chi-square
+gated, sequential scalar Joseph updates), feeds the estimate back (closed loop) and writes one
+solution row per IMU sample.  The order of operations per IMU sample k (time t_k):
+
+1. strapdown step over (t_{k-1}, t_k];
+2. covariance propagation when ``prop_dt`` has accumulated or an update is due;
+3. GNSS fixes with time of validity <= t_k (position then velocity; the INS is moved back to
+   the fix time by ``v (t_k - t_fix)``); in-motion heading reset while the heading is pending;
+4. air velocity and barometric altitude (mode 1 only), non-holonomic constraint and zero
+   velocity (when enabled) at their own rates;
+5. feedback of the error estimate, smoother storage, GNSS-timeout mode switching;
+6. the output row.
+
+The estimators differ only in which error states are *active* (mask; an inactive state has
+zero covariance, zero process noise and is never updated) and in their process noise:
+``full`` all 15, ``paper`` = [dr_N, dr_E, dv, psi] (the paper's X = [phi, lambda, dV, alpha]),
+``baro`` = [dv_N, dv_E, psi_N, psi_E] (the paper's Algorithm 2) + [dr_D, dv_D] (vertical channel).
+
+Layouts of the persistent arrays (``misc``) and configuration vector (``cfg``) are the ``M_*``
+and ``C_*`` indices below.  Event codes: 1 mode switch (a = new mode, b = old mode),
+2 rejected measurement (a = source, b = NIS), 3 in-motion heading alignment (a = heading change,
+rad), 4 gate bypassed after a streak of rejections (a = source).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from kinsreplay.nav._error_state import ATT, BA, BG, N_STATES, POS, VEL, apply_correction, system_matrix
+from kinsreplay.nav._strapdown_kernels import strapdown_step
+from kinsreplay.nav.attitude import quat_to_euler
+from kinsreplay.nav.earth import gravity
+from kinsreplay.nav.init_motion import heading_reset
+from kinsreplay.nav.kalman import discretize, propagate, scalar_update
+from kinsreplay.nav.measurements import (
+    SRC_AIR_VEL,
+    SRC_BARO,
+    SRC_GNSS_POS,
+    SRC_GNSS_VEL,
+    SRC_NHC,
+    SRC_ZUPT,
+    air_velocity,
+    baro_altitude,
+    gnss_position,
+    gnss_velocity,
+    nonholonomic,
+    zero_velocity,
+)
+
+# cfg indices
+C_PROP_DT = 0
+C_TAU_G = 1
+C_TAU_A = 2
+C_Q_VEL = 3
+C_Q_ATT = 4
+C_Q_BG = 5
+C_Q_BA = 6
+C_POS_STD_H = 7
+C_POS_STD_V = 8
+C_VEL_STD = 9
+C_LEVER = 10  # 10, 11, 12
+C_USE_POS = 13
+C_USE_VEL = 14
+C_GNSS_TIMEOUT = 15
+C_OUTAGE_AIR = 16
+C_AIR_STD = 17
+C_BARO_STD = 18
+C_AIR_DT = 19
+C_NHC = 20
+C_NHC_STD = 21
+C_ZUPT = 22
+C_ZUPT_STD = 23
+C_AUX_DT = 24
+C_STILL_GYRO = 25
+C_STILL_ACC = 26
+C_STILL_TIME = 27
+C_INIT_SPEED = 28
+C_INIT_HEAD_STD = 29
+C_INIT_VEL_STD = 30
+C_GATING = 31
+C_NORMAL_MODE = 32
+C_SMOOTH = 33
+C_MIN_TAS = 34
+C_Q_POS = 35
+C_MAX_STREAK = 36
+C_ZUPT_SPEED = 37
+C_NHC_MIN_SPEED = 38
+C_SM_DT = 39
+N_CFG = 40
+
+# misc indices
+M_T_LAST_GNSS = 0
+M_MODE = 1
+M_HEADING_PENDING = 2
+M_DT_ACC = 3
+M_T_LAST_AIR = 4
+M_T_LAST_AUX = 5
+M_STILL_TIMER = 6
+M_N_GNSS_POS = 7
+M_N_REJ_POS = 8
+M_N_REJ_VEL = 9
+M_STREAK = 10
+M_N_GNSS_VEL = 11
+M_HAVE_GNSS = 12
+M_N_AIR = 13
+M_N_REJ_AIR = 14
+M_N_NHC = 15
+M_N_ZUPT = 16
+M_FSUM = 18  # 18, 19, 20
+M_WSUM = 21  # 21, 22, 23
+M_N_BARO = 24
+M_N_REJ_OTHER = 25
+M_LAST_OMEGA = 26  # 26, 27, 28
+M_AIR_SEEN = 30
+M_T_LAST_STORE = 31
+N_MISC = 32
+
+SOL_COLS = 21  # time, lat, lon, h, v(3), roll, pitch, heading, pos std(3), vel std(3), att std(3), mode, used
+INN_COLS = 8   # time, source, dim, nis, rejected, r0, r1, r2
+BIAS_COLS = 13
+EV_COLS = 4    # time, code, a, b
+
+
+@njit(cache=True)
+def _propagate(nav, P, Phi_acc, misc, cfg, active):
+    dt = misc[M_DT_ACC]
+    if dt <= 0.0:
+        return
+    f = misc[M_FSUM:M_FSUM + 3] / dt
+    F = system_matrix(nav, f, cfg[C_TAU_G], cfg[C_TAU_A])
+    for i in range(N_STATES):
+        if active[i] == 0.0:
+            F[i, :] = 0.0
+            F[:, i] = 0.0
+    Qc = np.zeros((N_STATES, N_STATES))
+    for i in range(3):
+        Qc[POS + i, POS + i] = cfg[C_Q_POS] * active[POS + i]
+        Qc[VEL + i, VEL + i] = cfg[C_Q_VEL] * active[VEL + i]
+        Qc[ATT + i, ATT + i] = cfg[C_Q_ATT] * active[ATT + i]
+        Qc[BG + i, BG + i] = cfg[C_Q_BG] * active[BG + i]
+        Qc[BA + i, BA + i] = cfg[C_Q_BA] * active[BA + i]
+    Phi, Qd = discretize(F, Qc, dt)
+    propagate(P, Phi, Qd)
+    if cfg[C_SMOOTH] != 0.0:
+        Phi_acc[:, :] = Phi @ Phi_acc
+    misc[M_DT_ACC] = 0.0
+    for i in range(3):
+        misc[M_FSUM + i] = 0.0
+
+
+@njit(cache=True)
+def _update(t, src, m, y, H, r, x, P, active, gates, cfg, misc, gated, inn, n_inn, ev, n_ev):
+    """Gate and apply one vector measurement (rows 0..m-1); returns (accepted, n_inn, n_ev)."""
+    # drop the columns of inactive states and rows that then observe nothing
+    rows = np.zeros(m, dtype=np.int64)
+    k = 0
+    for i in range(m):
+        nz = False
+        for j in range(N_STATES):
+            if active[j] == 0.0:
+                H[i, j] = 0.0
+            elif H[i, j] != 0.0:
+                nz = True
+        if nz:
+            rows[k] = i
+            k += 1
+    if k == 0:
+        return False, n_inn, n_ev
+    Hk = np.empty((k, N_STATES))
+    yk = np.empty(k)
+    rk = np.empty(k)
+    for a in range(k):
+        Hk[a] = H[rows[a]]
+        yk[a] = y[rows[a]] - Hk[a] @ x   # innovation against the current (not yet fed back) estimate
+        rk[a] = r[rows[a]]
+    S = Hk @ P @ Hk.T
+    for a in range(k):
+        S[a, a] += rk[a]
+    nis = float(yk @ np.linalg.solve(S, yk))
+    rejected = False
+    if gated and cfg[C_GATING] != 0.0 and nis > gates[k]:
+        if misc[M_STREAK] >= cfg[C_MAX_STREAK] and src <= SRC_GNSS_VEL:
+            if n_ev < ev.shape[0]:
+                ev[n_ev, 0] = t
+                ev[n_ev, 1] = 4.0
+                ev[n_ev, 2] = src
+                ev[n_ev, 3] = nis
+                n_ev += 1
+        else:
+            rejected = True
+    if n_inn < inn.shape[0]:
+        inn[n_inn, 0] = t
+        inn[n_inn, 1] = src
+        inn[n_inn, 2] = k
+        inn[n_inn, 3] = nis
+        inn[n_inn, 4] = 1.0 if rejected else 0.0
+        for a in range(3):
+            inn[n_inn, 5 + a] = yk[a] if a < k else np.nan
+        n_inn += 1
+    if rejected:
+        if n_ev < ev.shape[0]:
+            ev[n_ev, 0] = t
+            ev[n_ev, 1] = 2.0
+            ev[n_ev, 2] = src
+            ev[n_ev, 3] = nis
+            n_ev += 1
+        return False, n_inn, n_ev
+    x0 = x.copy()
+    for a in range(k):
+        nu = yk[a] - Hk[a] @ (x - x0)
+        scalar_update(x, P, Hk[a].copy(), rk[a], nu)
+    return True, n_inn, n_ev
+
+
+@njit(cache=True)
+def _switch(t, new_mode, misc, ev, n_ev):
+    old = misc[M_MODE]
+    if old != new_mode:
+        misc[M_MODE] = new_mode
+        if n_ev < ev.shape[0]:
+            ev[n_ev, 0] = t
+            ev[n_ev, 1] = 1.0
+            ev[n_ev, 2] = new_mode
+            ev[n_ev, 3] = old
+            n_ev += 1
+    return n_ev
+
+
+@njit(cache=True)
+def filter_block(t, dt, gyro, acc, gnss, air, nav, prev, P, bias, active, misc, cfg, gates,
+                 Phi_acc, P_minus, sol, inn, bias_out, ev, sm_t, sm_phi, sm_pm, sm_pp, sm_x, counts):
+    """Run one block.  Inputs: IMU ``t, dt`` (N,), ``gyro`` (N,3) rad/s, ``acc`` (N,3) m/s^2;
+    ``gnss`` (M, 12): t, lat, lon, alt, vn, ve, vd, std_n, std_e, std_d, vel_std, unused;
+    ``air`` (A, 3): t, TAS (m/s), barometric height (m, ellipsoidal-referred).  Persistent
+    state (in place): ``nav`` (10), ``prev`` (6: previous dtheta, dv), ``P`` (15,15), ``bias``
+    (6), ``misc``, ``Phi_acc``/``P_minus`` (smoother bookkeeping).  Outputs: ``sol`` (N, 21),
+    ``inn``, ``bias_out``, ``ev`` and the smoother arrays ``sm_*``; ``counts`` receives the
+    rows written: [inn, bias, ev, smoother]."""
+    n = t.shape[0]
+    n_inn = 0
+    n_bias = 0
+    n_ev = 0
+    n_sm = 0
+    ig = 0
+    ia = 0
+    ng = gnss.shape[0]
+    na = air.shape[0]
+    x = np.zeros(N_STATES)
+    y = np.zeros(6)
+    H = np.zeros((6, N_STATES))
+    r = np.zeros(6)
+    dth = np.zeros(3)
+    dvb = np.zeros(3)
+    omega = np.zeros(3)
+    std = np.zeros(3)
+    dstd = np.array([cfg[C_POS_STD_H], cfg[C_POS_STD_H], cfg[C_POS_STD_V]])
+    lever = cfg[C_LEVER:C_LEVER + 3].copy()
+    vel = np.zeros(3)
+    if na > 0:
+        misc[M_AIR_SEEN] = 1.0
+    for k in range(n):
+        tk = t[k]
+        dtk = dt[k]
+        for i in range(3):
+            omega[i] = gyro[k, i] - bias[i]
+            dth[i] = omega[i] * dtk
+            dvb[i] = (acc[k, i] - bias[3 + i]) * dtk
+        if not math.isnan(nav[7]):
+            strapdown_step(nav, dth, dvb, prev[0:3], prev[3:6], dtk)
+        for i in range(3):
+            prev[i] = dth[i]
+            prev[3 + i] = dvb[i]
+            misc[M_FSUM + i] += dvb[i]
+            misc[M_LAST_OMEGA + i] = omega[i]
+        misc[M_DT_ACC] += dtk
+        # stillness: angular rate and specific-force magnitude both close to rest
+        wn = math.sqrt(omega[0] ** 2 + omega[1] ** 2 + omega[2] ** 2)
+        fn = math.sqrt(acc[k, 0] ** 2 + acc[k, 1] ** 2 + acc[k, 2] ** 2)
+        g = gravity(nav[7], nav[9]) if not math.isnan(nav[7]) else 9.81
+        if wn < cfg[C_STILL_GYRO] and abs(fn - g) < cfg[C_STILL_ACC]:
+            misc[M_STILL_TIMER] += dtk
+        else:
+            misc[M_STILL_TIMER] = 0.0
+        used = 0.0
+        updated = False
+        gnss_due = ig < ng and gnss[ig, 0] <= tk
+        air_due = (misc[M_MODE] == 1.0 and ia < na and air[ia, 0] <= tk
+                   and tk - misc[M_T_LAST_AIR] >= cfg[C_AIR_DT] - 1e-9)
+        aux_due = (tk - misc[M_T_LAST_AUX] >= cfg[C_AUX_DT] - 1e-9
+                   and (cfg[C_NHC] != 0.0 or cfg[C_ZUPT] != 0.0))
+        store_due = cfg[C_SMOOTH] != 0.0 and tk - misc[M_T_LAST_STORE] >= cfg[C_SM_DT] - 1e-9
+        due = gnss_due or air_due or aux_due or store_due
+        if misc[M_DT_ACC] >= cfg[C_PROP_DT] - 1e-9 or due:
+            _propagate(nav, P, Phi_acc, misc, cfg, active)
+        if cfg[C_SMOOTH] != 0.0 and due:
+            P_minus[:, :] = P
+        # ---- GNSS
+        while ig < ng and gnss[ig, 0] <= tk:
+            tg = gnss[ig, 0]
+            if math.isnan(nav[7]):
+                # no initial position: start from the first usable fix
+                if math.isfinite(gnss[ig, 1]) and math.isfinite(gnss[ig, 3]):
+                    nav[7] = gnss[ig, 1]
+                    nav[8] = gnss[ig, 2]
+                    nav[9] = gnss[ig, 3]
+                    for i in range(3):
+                        nav[4 + i] = gnss[ig, 4 + i] if math.isfinite(gnss[ig, 4 + i]) else 0.0
+                    misc[M_HAVE_GNSS] = 1.0
+                    misc[M_T_LAST_GNSS] = tg
+                ig += 1
+                continue
+            misc[M_HAVE_GNSS] = 1.0
+            for i in range(3):
+                vel[i] = gnss[ig, 4 + i]
+            pending = misc[M_HEADING_PENDING] != 0.0
+            if pending and math.isfinite(vel[0]) and math.isfinite(vel[1]):
+                if math.sqrt(vel[0] ** 2 + vel[1] ** 2) >= cfg[C_INIT_SPEED]:
+                    d = heading_reset(nav, P, vel, cfg[C_INIT_HEAD_STD], cfg[C_INIT_VEL_STD])
+                    active[ATT + 2] = 1.0
+                    misc[M_HEADING_PENDING] = 0.0
+                    pending = False
+                    if n_ev < ev.shape[0]:
+                        ev[n_ev, 0] = tg
+                        ev[n_ev, 1] = 3.0
+                        ev[n_ev, 2] = d
+                        ev[n_ev, 3] = 0.0
+                        n_ev += 1
+            any_ok = False
+            bad = False
+            if cfg[C_USE_POS] != 0.0:
+                for i in range(3):
+                    std[i] = gnss[ig, 7 + i]
+                m = gnss_position(nav, gnss[ig, 1], gnss[ig, 2], gnss[ig, 3], std, dstd, lever,
+                                  tk - tg, y, H, r)
+                if m > 0:
+                    ok, n_inn, n_ev = _update(tg, SRC_GNSS_POS, m, y, H, r, x, P, active, gates, cfg, misc,
+                                              not pending, inn, n_inn, ev, n_ev)
+                    if ok:
+                        misc[M_N_GNSS_POS] += 1.0
+                        any_ok = True
+                    else:
+                        misc[M_N_REJ_POS] += 1.0
+                        bad = True
+            if cfg[C_USE_VEL] != 0.0:
+                m = gnss_velocity(nav, vel, gnss[ig, 10], cfg[C_VEL_STD], lever, omega, y, H, r)
+                if m > 0:
+                    ok, n_inn, n_ev = _update(tg, SRC_GNSS_VEL, m, y, H, r, x, P, active, gates, cfg, misc,
+                                              not pending, inn, n_inn, ev, n_ev)
+                    if ok:
+                        misc[M_N_GNSS_VEL] += 1.0
+                        any_ok = True
+                    else:
+                        misc[M_N_REJ_VEL] += 1.0
+                        bad = True
+            if bad and not any_ok:
+                misc[M_STREAK] += 1.0
+            else:
+                misc[M_STREAK] = 0.0
+            if any_ok:
+                used = 1.0
+                updated = True
+                misc[M_T_LAST_GNSS] = tg
+                if cfg[C_NORMAL_MODE] == 2.0:
+                    n_ev = _switch(tg, 2.0, misc, ev, n_ev)
+            ig += 1
+        # ---- air velocity and barometric height (baro-inertial mode)
+        while ia < na and air[ia, 0] <= tk:
+            if misc[M_MODE] == 1.0 and tk - misc[M_T_LAST_AIR] >= cfg[C_AIR_DT] - 1e-9 \
+                    and not math.isnan(nav[7]):
+                misc[M_T_LAST_AIR] = tk
+                if air[ia, 1] >= cfg[C_MIN_TAS]:
+                    m = air_velocity(nav, air[ia, 1], cfg[C_AIR_STD], y, H, r)
+                    if m > 0:
+                        ok, n_inn, n_ev = _update(air[ia, 0], SRC_AIR_VEL, m, y, H, r, x, P, active, gates,
+                                                  cfg, misc, True, inn, n_inn, ev, n_ev)
+                        if ok:
+                            misc[M_N_AIR] += 1.0
+                            updated = True
+                        else:
+                            misc[M_N_REJ_AIR] += 1.0
+                m = baro_altitude(nav, air[ia, 2], cfg[C_BARO_STD], y, H, r)
+                if m > 0:
+                    ok, n_inn, n_ev = _update(air[ia, 0], SRC_BARO, m, y, H, r, x, P, active, gates,
+                                              cfg, misc, True, inn, n_inn, ev, n_ev)
+                    if ok:
+                        misc[M_N_BARO] += 1.0
+                        updated = True
+                    else:
+                        misc[M_N_REJ_OTHER] += 1.0
+            ia += 1
+        # ---- non-holonomic constraint and zero-velocity update
+        if aux_due and not math.isnan(nav[7]):
+            misc[M_T_LAST_AUX] = tk
+            speed = math.sqrt(nav[4] ** 2 + nav[5] ** 2 + nav[6] ** 2)
+            still = misc[M_STILL_TIMER] >= cfg[C_STILL_TIME] and speed < cfg[C_ZUPT_SPEED]
+            if cfg[C_ZUPT] != 0.0 and still:
+                m = zero_velocity(nav, cfg[C_ZUPT_STD], y, H, r)
+                ok, n_inn, n_ev = _update(tk, SRC_ZUPT, m, y, H, r, x, P, active, gates, cfg, misc, True,
+                                          inn, n_inn, ev, n_ev)
+                if ok:
+                    misc[M_N_ZUPT] += 1.0
+                    updated = True
+                else:
+                    misc[M_N_REJ_OTHER] += 1.0
+            elif cfg[C_NHC] != 0.0 and speed >= cfg[C_NHC_MIN_SPEED]:
+                m = nonholonomic(nav, cfg[C_NHC_STD], y, H, r)
+                ok, n_inn, n_ev = _update(tk, SRC_NHC, m, y, H, r, x, P, active, gates, cfg, misc, True,
+                                          inn, n_inn, ev, n_ev)
+                if ok:
+                    misc[M_N_NHC] += 1.0
+                    updated = True
+                else:
+                    misc[M_N_REJ_OTHER] += 1.0
+        # ---- feedback, bias output, smoother storage
+        if cfg[C_SMOOTH] != 0.0 and (updated or store_due) and n_sm < sm_t.shape[0]:
+            sm_t[n_sm] = tk
+            sm_phi[n_sm] = Phi_acc
+            sm_pm[n_sm] = P_minus
+            sm_pp[n_sm] = P
+            sm_x[n_sm] = x
+            n_sm += 1
+            Phi_acc[:, :] = np.eye(N_STATES)
+            misc[M_T_LAST_STORE] = tk
+        if updated:
+            apply_correction(nav, bias, x)
+            x[:] = 0.0
+            if used != 0.0 and active[BG] != 0.0 and n_bias < bias_out.shape[0]:
+                bias_out[n_bias, 0] = tk
+                for i in range(6):
+                    bias_out[n_bias, 1 + i] = bias[i]
+                    bias_out[n_bias, 7 + i] = math.sqrt(max(P[BG + i, BG + i], 0.0))
+                n_bias += 1
+        # ---- GNSS timeout: free-inertial (3) or baro-inertial (1)
+        if cfg[C_NORMAL_MODE] == 2.0 and misc[M_MODE] == 2.0 \
+                and tk - misc[M_T_LAST_GNSS] > cfg[C_GNSS_TIMEOUT]:
+            new_mode = 1.0 if (cfg[C_OUTAGE_AIR] != 0.0 and misc[M_AIR_SEEN] != 0.0) else 3.0
+            if new_mode == 1.0:
+                misc[M_T_LAST_AIR] = -1e300
+            n_ev = _switch(tk, new_mode, misc, ev, n_ev)
+        # ---- solution row
+        sol[k, 0] = tk
+        for i in range(3):
+            sol[k, 1 + i] = nav[7 + i]
+            sol[k, 4 + i] = nav[4 + i]
+        roll, pitch, head = quat_to_euler(nav[0:4])
+        sol[k, 7] = roll
+        sol[k, 8] = pitch
+        sol[k, 9] = head
+        for i in range(3):
+            sol[k, 10 + i] = math.sqrt(max(P[POS + i, POS + i], 0.0)) if active[POS + i] != 0.0 else np.nan
+            sol[k, 13 + i] = math.sqrt(max(P[VEL + i, VEL + i], 0.0)) if active[VEL + i] != 0.0 else np.nan
+        # roll/pitch errors: the level tilt psi_N, psi_E rotated into the heading frame
+        ch = math.cos(head)
+        sh = math.sin(head)
+        pnn = P[ATT, ATT]
+        pee = P[ATT + 1, ATT + 1]
+        pne = P[ATT, ATT + 1]
+        var_r = ch * ch * pnn + 2.0 * ch * sh * pne + sh * sh * pee
+        var_p = sh * sh * pnn - 2.0 * ch * sh * pne + ch * ch * pee
+        sol[k, 16] = math.sqrt(max(var_r, 0.0))
+        sol[k, 17] = math.sqrt(max(var_p, 0.0))
+        sol[k, 18] = math.sqrt(max(P[ATT + 2, ATT + 2], 0.0)) if active[ATT + 2] != 0.0 and \
+            misc[M_HEADING_PENDING] == 0.0 else np.nan
+        sol[k, 19] = misc[M_MODE]
+        sol[k, 20] = used
+    counts[0] = n_inn
+    counts[1] = n_bias
+    counts[2] = n_ev
+    counts[3] = n_sm

@@ -1,0 +1,179 @@
+"""The Kalman toolkit shared by every KINS fusion filter (numba-callable).
+
+Discrete linear Kalman filtering in the numerically robust forms of Groves (2013), *Principles
+of GNSS, Inertial, and Multisensor Integrated Navigation Systems*, 2nd ed., ch. 3 and 14, and
+Titterton & Weston (2004), *Strapdown Inertial Navigation Technology*, ch. 12:
+
+- covariance propagation ``P = Phi P Phi^T + Qd``, symmetrised;
+- continuous-to-discrete conversion: :func:`discretize` is the *stated approximation* used on
+  the hot path -- ``Phi = I + F dt + (F dt)^2 / 2`` and the trapezoidal process noise
+  ``Qd = (Phi Qc Phi^T + Qc) dt / 2`` (Groves eq. 3.46 / 14.82 to second order); it agrees with
+  the exact Van Loan construction (:func:`van_loan`, Python/scipy, used as the reference in
+  the tests) to O((|F| dt)^3), i.e. to 1e-6 relative for the 50 ms propagation intervals the
+  filters use;
+- measurement update in the **Joseph form** ``P = (I-KH) P (I-KH)^T + K R K^T``, which keeps
+  P symmetric positive semi-definite with a sub-optimal or rounded gain; for uncorrelated
+  measurement noise the vector update is done as **sequential scalar updates** (no matrix
+  inverse; exactly equivalent for diagonal R);
+- **chi-square innovation gating**: the normalised innovation squared
+  ``NIS = nu^T S^-1 nu`` with ``S = H P H^T + R`` is compared with the chi-square quantile of
+  the measurement dimension (thresholds from :func:`gate_thresholds`); NIS is recorded per
+  update and rejections are counted by the caller.
+
+All matrices are float64 numpy arrays; functions marked ``@njit`` work inside other numba
+kernels.  State and measurement units are whatever the calling filter uses (documented there).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+
+@njit(cache=True)
+def symmetrize(P: np.ndarray) -> None:
+    """Replace P by (P + P^T) / 2 in place."""
+    n = P.shape[0]
+    for i in range(n):
+        for j in range(i + 1, n):
+            a = 0.5 * (P[i, j] + P[j, i])
+            P[i, j] = a
+            P[j, i] = a
+
+
+@njit(cache=True)
+def discretize(F: np.ndarray, Qc: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """Transition matrix and process noise of ``x' = F x + w``, E[w w^T] = Qc delta(t).
+
+    Second-order Taylor transition ``Phi = I + F dt + (F dt)^2/2`` and trapezoidal noise
+    ``Qd = (Phi Qc Phi^T + Qc) dt / 2``.  ``Qc`` is the spectral density (units of the state
+    squared per second).  Returns ``(Phi, Qd)``.
+    """
+    n = F.shape[0]
+    Fdt = F * dt
+    Phi = np.eye(n) + Fdt + 0.5 * (Fdt @ Fdt)
+    Qd = 0.5 * dt * (Phi @ Qc @ Phi.T + Qc)
+    symmetrize(Qd)
+    return Phi, Qd
+
+
+def van_loan(F: np.ndarray, Qc: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """Exact discretisation by Van Loan's matrix exponential (Van Loan 1978; Groves eq. 3.43).
+
+    Reference implementation (scipy ``expm``) for tests and off-line tuning; returns
+    ``(Phi, Qd)`` with ``Qd = int_0^dt Phi(s) Qc Phi(s)^T ds``.
+    """
+    from scipy.linalg import expm
+
+    n = F.shape[0]
+    M = np.zeros((2 * n, 2 * n))
+    M[:n, :n] = -F
+    M[:n, n:] = Qc
+    M[n:, n:] = F.T
+    E = expm(M * dt)
+    Phi = E[n:, n:].T
+    Qd = Phi @ E[:n, n:]
+    return Phi, 0.5 * (Qd + Qd.T)
+
+
+@njit(cache=True)
+def propagate(P: np.ndarray, Phi: np.ndarray, Qd: np.ndarray) -> None:
+    """Covariance prediction ``P <- Phi P Phi^T + Qd`` in place (symmetrised)."""
+    P[:, :] = Phi @ P @ Phi.T + Qd
+    symmetrize(P)
+
+
+@njit(cache=True)
+def innovation_nis(P: np.ndarray, H: np.ndarray, R: np.ndarray, nu: np.ndarray) -> float:
+    """Normalised innovation squared ``nu^T (H P H^T + R)^-1 nu`` (dimensionless)."""
+    S = H @ P @ H.T + R
+    return float(nu @ np.linalg.solve(S, nu))
+
+
+@njit(cache=True)
+def joseph_update(x: np.ndarray, P: np.ndarray, H: np.ndarray, R: np.ndarray, nu: np.ndarray) -> float:
+    """Vector Kalman update in the Joseph form, in place; returns the NIS.
+
+    ``nu`` is the innovation ``z - H x`` (already formed by the caller), ``R`` the full
+    measurement covariance.  ``x <- x + K nu``; ``P <- (I-KH) P (I-KH)^T + K R K^T``.
+    """
+    S = H @ P @ H.T + R
+    PHt = P @ H.T
+    K = np.linalg.solve(S, PHt.T).T
+    nis = float(nu @ np.linalg.solve(S, nu))
+    x += K @ nu
+    A = np.eye(P.shape[0]) - K @ H
+    P[:, :] = A @ P @ A.T + K @ R @ K.T
+    symmetrize(P)
+    return nis
+
+
+@njit(cache=True)
+def scalar_update(x: np.ndarray, P: np.ndarray, h: np.ndarray, r: float, nu: float) -> float:
+    """One scalar measurement update in the Joseph form, in place, O(n^2).
+
+    ``h`` is the (n,) measurement row, ``r`` its noise variance, ``nu`` the innovation
+    ``z - h x``.  Returns the scalar NIS ``nu^2 / (h P h^T + r)``.  With ``Ph = P h``,
+    ``s = h P h^T + r`` and ``k = Ph / s``, the Joseph form reduces to
+    ``P - k Ph^T - Ph k^T + s k k^T`` (equal to it for any k, exact for this one).
+    """
+    n = P.shape[0]
+    Ph = P @ h
+    s = h @ Ph + r
+    if s <= 0.0:
+        return np.inf
+    k = Ph / s
+    for i in range(n):
+        x[i] += k[i] * nu
+    for i in range(n):
+        for j in range(n):
+            P[i, j] = P[i, j] - k[i] * Ph[j] - Ph[i] * k[j] + s * k[i] * k[j]
+    symmetrize(P)
+    return nu * nu / s
+
+
+@njit(cache=True)
+def sequential_update(x: np.ndarray, P: np.ndarray, H: np.ndarray, r: np.ndarray, nu: np.ndarray) -> None:
+    """Vector update with diagonal noise ``diag(r)`` as ``len(r)`` scalar Joseph updates.
+
+    ``nu`` is the innovation of the whole vector against the *prior* state; each scalar step
+    re-forms its own innovation against the state updated so far (exactly equivalent to the
+    vector update when R is diagonal).
+    """
+    x0 = x.copy()
+    for i in range(H.shape[0]):
+        nu_i = nu[i] - H[i] @ (x - x0)
+        scalar_update(x, P, H[i].copy(), r[i], nu_i)
+
+
+def gate_thresholds(probability: float, max_dim: int = 6) -> np.ndarray:
+    """Chi-square gate per measurement dimension: ``out[d] = chi2.ppf(probability, d)``.
+
+    Index 0 is unused (inf).  A measurement of dimension d is rejected when its NIS exceeds
+    ``out[d]``; ``probability`` is the fraction of consistent measurements kept (e.g. 0.9999).
+    """
+    from scipy.stats import chi2
+
+    out = np.full(max_dim + 1, np.inf)
+    for d in range(1, max_dim + 1):
+        out[d] = chi2.ppf(probability, d)
+    return out
+
+
+def nees(err: np.ndarray, P: np.ndarray) -> np.ndarray:
+    """Normalised estimation error squared ``e^T P^-1 e`` per epoch: err (N,n), P (N,n,n)."""
+    sol = np.linalg.solve(P, err[..., None])[..., 0]
+    return np.einsum("ij,ij->i", err, sol)
+
+
+def chi2_mean_bounds(dof: int, count: int, probability: float = 0.95) -> tuple[float, float]:
+    """Two-sided bounds of the average of ``count`` independent chi-square(dof) values.
+
+    The sum of ``count`` values is chi-square with ``count * dof`` degrees of freedom (Bar-Shalom
+    et al. 2001, sec. 5.4); returns the bounds of the average that contain it with ``probability``.
+    """
+    from scipy.stats import chi2
+
+    lo = chi2.ppf((1 - probability) / 2, dof * count) / count
+    hi = chi2.ppf(1 - (1 - probability) / 2, dof * count) / count
+    return float(lo), float(hi)

@@ -1,0 +1,231 @@
+"""Rauch-Tung-Striebel fixed-interval smoother over the closed-loop error-state filter.
+
+Rauch, Tung & Striebel (1965); Groves (2013) sec. 3.4.2; for the closed-loop (feedback)
+error-state form the smoother runs on the error of the forward trajectory, as in Titterton &
+Weston sec. 12.6 and pyins.
+
+Forward pass (inside the filter kernel) stores, at every measurement epoch j and at least
+every ``smoother_store_interval_s`` (so outages are bridged by stored epochs too):
+``t_j``, the transition ``Phi_j`` from epoch j-1 (after feedback) to epoch j, the prior
+covariance ``P_j^-``, the posterior ``P_j^+`` and the update ``x_j`` (the error of the forward
+trajectory just before feedback; zero where nothing was measured).  That is
+``3 * 225 + 16`` float64 = 5.5 kB per epoch; a 1-hour recording with 10 Hz GNSS has about
+36 000 epochs = **199 MB**, written block by block to temporary ``.npy`` files, so the RAM held
+by the smoother is one block's share (about 0.55 MB per second of recording at 10 Hz) during
+the forward pass and during the backward pass.
+
+Backward pass (:func:`_backward_kernel`), with ``s_j`` the smoothed error of the forward
+trajectory *after* the feedback at j (its value just before is ``s_j + x_j``)::
+
+    s_last = 0,   Ps_last = P_last^+
+    C_j    = P_j^+ Phi_{j+1}^T (P_{j+1}^-)^-1
+    s_j    = C_j (s_{j+1} + x_{j+1})
+    Ps_j   = P_j^+ + C_j (Ps_{j+1} - P_{j+1}^-) C_j^T
+
+The smoothed solution at a forward solution epoch t between stored epochs j and j+1
+(:meth:`RtsSmoother.apply`) corrects the forward record by the error interpolated linearly in
+time between ``s_j`` (at t_j) and ``s_{j+1} + x_{j+1}`` (at t_{j+1}); its 1-sigma fields are
+interpolated from ``Ps`` likewise.  Kept per epoch after the backward pass: 2 x 15 errors and
+16 variances (0.4 kB; 14 MB for the hour).
+"""
+
+from __future__ import annotations
+
+import math
+import tempfile
+from pathlib import Path
+
+import numpy as np
+from numba import njit
+
+from kinsreplay.nav._error_state import ATT, N_STATES, POS, VEL
+from kinsreplay.nav.attitude import euler_to_quat, quat_from_rotvec, quat_mul, quat_normalize, quat_to_euler
+from kinsreplay.nav.earth import radii
+
+_N_VAR = 16  # diag of P (15) + cov(psi_N, psi_E)
+
+
+@njit(cache=True)
+def _backward_kernel(phi: np.ndarray, pm: np.ndarray, pp: np.ndarray, x: np.ndarray,
+                     s_next: np.ndarray, ps_next: np.ndarray, phi_next: np.ndarray,
+                     pm_next: np.ndarray, x_next: np.ndarray, have_next: bool,
+                     s_out: np.ndarray, var_out: np.ndarray) -> None:
+    """Backward recursion over one stored block (epochs in time order, processed last to first).
+
+    ``s_next``/``ps_next`` (in place) carry the smoothed error and covariance of the epoch after
+    the block (``have_next`` False at the very end); ``phi_next``, ``pm_next``, ``x_next`` are
+    that epoch's stored transition, prior and update.  Writes ``s_out`` (J, 15) and
+    ``var_out`` (J, 16) for the block's epochs.
+    """
+    J = phi.shape[0]
+    n = N_STATES
+    for jj in range(J):
+        j = J - 1 - jj
+        if not have_next:
+            s = np.zeros(n)
+            Ps = pp[j].copy()
+            have_next = True
+        else:
+            M = pm_next.copy()
+            for i in range(n):
+                if M[i, i] <= 0.0:
+                    M[i, i] = 1.0
+            A = phi_next @ pp[j]
+            # C = P+ Phi^T (P-)^-1  ->  C^T = (P-)^-1 Phi P+
+            Ct = np.linalg.solve(M, A)
+            C = Ct.T
+            s = C @ (s_next + x_next)
+            Ps = pp[j] + C @ (ps_next - pm_next) @ Ct
+            for a in range(n):
+                for b in range(a + 1, n):
+                    v = 0.5 * (Ps[a, b] + Ps[b, a])
+                    Ps[a, b] = v
+                    Ps[b, a] = v
+        s_out[j] = s
+        for i in range(n):
+            var_out[j, i] = Ps[i, i]
+        var_out[j, 15] = Ps[ATT, ATT + 1]
+        s_next[:] = s
+        ps_next[:, :] = Ps
+        phi_next[:, :] = phi[j]
+        pm_next[:, :] = pm[j]
+        x_next[:] = x[j]
+
+
+@njit(cache=True)
+def _apply_kernel(t: np.ndarray, sol: np.ndarray, te: np.ndarray, s_plus: np.ndarray,
+                  s_minus: np.ndarray, var: np.ndarray, out: np.ndarray) -> None:
+    """Correct forward solution rows ``sol`` (N, 19: time, lat, lon, h, v(3), roll, pitch,
+    heading, 9 sigmas) with the interpolated smoothed error; result in ``out``."""
+    J = te.shape[0]
+    e = np.zeros(N_STATES)
+    vv = np.zeros(_N_VAR)
+    j = 0
+    for k in range(t.shape[0]):
+        tk = t[k]
+        while j < J and te[j] <= tk:
+            j += 1
+        # epochs j-1 (<= tk) and j (> tk)
+        if j == 0:
+            e[:] = s_minus[0]
+            vv[:] = var[0]
+        elif j == J:
+            e[:] = s_plus[J - 1]
+            vv[:] = var[J - 1]
+        else:
+            w = (tk - te[j - 1]) / (te[j] - te[j - 1])
+            e[:] = (1.0 - w) * s_plus[j - 1] + w * s_minus[j]
+            vv[:] = (1.0 - w) * var[j - 1] + w * var[j]
+        lat = sol[k, 1]
+        h = sol[k, 3]
+        RM, RN = radii(lat)
+        out[k, 0] = tk
+        out[k, 1] = lat - e[POS] / (RM + h)
+        out[k, 2] = sol[k, 2] - e[POS + 1] / ((RN + h) * math.cos(lat))
+        out[k, 3] = h + e[POS + 2]
+        for i in range(3):
+            out[k, 4 + i] = sol[k, 4 + i] - e[VEL + i]
+        q = euler_to_quat(sol[k, 7], sol[k, 8], sol[k, 9])
+        q = quat_normalize(quat_mul(quat_from_rotvec(-e[ATT:ATT + 3]), q))
+        roll, pitch, head = quat_to_euler(q)
+        out[k, 7] = roll
+        out[k, 8] = pitch
+        out[k, 9] = head
+        for i in range(3):
+            out[k, 10 + i] = math.sqrt(max(vv[POS + i], 0.0)) if math.isfinite(sol[k, 10 + i]) else np.nan
+            out[k, 13 + i] = math.sqrt(max(vv[VEL + i], 0.0)) if math.isfinite(sol[k, 13 + i]) else np.nan
+        ch = math.cos(head)
+        sh = math.sin(head)
+        var_r = ch * ch * vv[ATT] + 2.0 * ch * sh * vv[15] + sh * sh * vv[ATT + 1]
+        var_p = sh * sh * vv[ATT] - 2.0 * ch * sh * vv[15] + ch * ch * vv[ATT + 1]
+        out[k, 16] = math.sqrt(max(var_r, 0.0))
+        out[k, 17] = math.sqrt(max(var_p, 0.0))
+        out[k, 18] = math.sqrt(max(vv[ATT + 2], 0.0)) if math.isfinite(sol[k, 18]) else np.nan
+
+
+_SOL_FIELDS = ("time_s", "lat_rad", "lon_rad", "alt_m", "vn_mps", "ve_mps", "vd_mps", "roll_rad",
+               "pitch_rad", "heading_rad", "pos_std_n_m", "pos_std_e_m", "pos_std_d_m", "vel_std_n_mps",
+               "vel_std_e_mps", "vel_std_d_mps", "roll_std_rad", "pitch_std_rad", "heading_std_rad")
+
+
+class RtsSmoother:
+    """Collects the forward pass's epochs (spilled to temporary files), runs the backward pass,
+    and corrects forward ``/nav/solution`` records.
+
+    Use: :meth:`add_block` after each forward kernel call, :meth:`run_backward` once at the end,
+    then :meth:`apply` on the forward solution records in time order, block by block.
+    """
+
+    def __init__(self) -> None:
+        self._dir = tempfile.TemporaryDirectory(prefix="kins-rts-")
+        self._blocks: list[tuple[Path, int]] = []
+        self.epochs = 0
+        self._te: np.ndarray | None = None
+        self._s_plus: np.ndarray | None = None
+        self._s_minus: np.ndarray | None = None
+        self._var: np.ndarray | None = None
+
+    def add_block(self, t: np.ndarray, phi: np.ndarray, pm: np.ndarray, pp: np.ndarray,
+                  x: np.ndarray) -> None:
+        """Store one block's epochs (times s, Phi, P-, P+, x, as written by the kernel)."""
+        if t.shape[0] == 0:
+            return
+        i = len(self._blocks)
+        base = Path(self._dir.name) / f"b{i:06d}"
+        base.mkdir()
+        for name, arr in (("t", t), ("phi", phi), ("pm", pm), ("pp", pp), ("x", x)):
+            np.save(base / f"{name}.npy", np.ascontiguousarray(arr))
+        self._blocks.append((base, t.shape[0]))
+        self.epochs += t.shape[0]
+
+    def stored_bytes(self) -> int:
+        """Bytes of forward-pass data stored for the backward pass."""
+        return self.epochs * (3 * N_STATES * N_STATES + N_STATES + 1) * 8
+
+    def run_backward(self) -> None:
+        """The backward pass over every stored epoch (last block first)."""
+        n = N_STATES
+        J = self.epochs
+        te = np.empty(J)
+        s_plus = np.zeros((J, n))
+        s_minus = np.zeros((J, n))
+        var = np.zeros((J, _N_VAR))
+        s_next = np.zeros(n)
+        ps_next = np.zeros((n, n))
+        phi_next = np.eye(n)
+        pm_next = np.zeros((n, n))
+        x_next = np.zeros(n)
+        have = False
+        end = J
+        for base, count in reversed(self._blocks):
+            start = end - count
+            load = {k: np.load(base / f"{k}.npy", mmap_mode="r") for k in ("t", "phi", "pm", "pp", "x")}
+            s_blk = np.zeros((count, n))
+            v_blk = np.zeros((count, _N_VAR))
+            _backward_kernel(np.asarray(load["phi"]), np.asarray(load["pm"]), np.asarray(load["pp"]),
+                             np.asarray(load["x"]), s_next, ps_next, phi_next, pm_next, x_next, have,
+                             s_blk, v_blk)
+            have = True
+            te[start:end] = load["t"]
+            s_plus[start:end] = s_blk
+            s_minus[start:end] = s_blk + np.asarray(load["x"])
+            var[start:end] = v_blk
+            end = start
+        self._te, self._s_plus, self._s_minus, self._var = te, s_plus, s_minus, var
+        self._dir.cleanup()
+        self._blocks = []
+
+    def apply(self, solution: np.ndarray) -> np.ndarray:
+        """The smoothed copy of forward ``/nav/solution`` records (time order)."""
+        if self._te is None:
+            raise RuntimeError("run_backward() must run before apply()")
+        out = solution.copy()
+        if solution.shape[0] == 0 or self._te.shape[0] == 0:
+            return out
+        sol = np.column_stack([np.asarray(solution[f], dtype=float) for f in _SOL_FIELDS])
+        res = np.empty_like(sol)
+        _apply_kernel(np.ascontiguousarray(sol[:, 0]), sol, self._te, self._s_plus, self._s_minus,
+                      self._var, res)
+        for i, f in enumerate(_SOL_FIELDS):
+            out[f] = res[:, i]
+        return out
