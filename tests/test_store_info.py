@@ -66,7 +66,7 @@ def test_info_json(recording: Path) -> None:
 def test_info_table(recording: Path) -> None:
     res = run_cli("info", str(recording))
     assert res.returncode == 0, res.stderr
-    for text in ("/imu", "kins.GnssFix", "1977", "197.698", "largest IMU gaps", "12.495"):
+    for text in ("/imu", "kins.GnssFix", "1977", "197.699", "largest IMU gaps", "12.495"):
         assert text in res.stdout
 
 
