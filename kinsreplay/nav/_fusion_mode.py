@@ -146,7 +146,7 @@ class FusionMode:
         level_key = bi["init_level_std_deg"] if estimator == "baro" else ig["init_level_std_deg"]
         level = np.nanmax(att_std[:2]) if np.any(np.isfinite(att_std[:2])) else level_key * DEG
         heading_std = att_std[2] if math.isfinite(att_std[2]) else ig["init_heading_std_deg"] * DEG
-        self.heading_unknown = ("heading-unknown" in initial.method
+        self.heading_unknown = ("heading-unknown" in initial.method or "in-motion" in initial.method
                                 or heading_std > ig["heading_unknown_std_deg"] * DEG)
         P = np.zeros((N_STATES, N_STATES))
         pos_std = bi["init_alt_std_m"] if estimator == "baro" else ig["init_pos_std_m"]

@@ -10,7 +10,8 @@ difference from sideslip and the antenna lever arm) with its cross-covariances z
 Kalman filter refines it from there.
 
 How the filter modes use it: an :class:`~kinsreplay.nav.interfaces.InitialState` whose
-``method`` contains ``"heading-unknown"`` (or whose ``att_std_rad[2]`` is NaN or above
+``method`` contains ``"heading-unknown"`` or ``"in-motion"`` (the replay engine's
+``"stationary-level+gnss-velocity-in-motion"``), or whose ``att_std_rad[2]`` is NaN or above
 ``ins_gnss.heading_unknown_std_deg``) starts with the heading *pending*: the filter runs with
 position and zero-velocity updates only touching level and position, and performs this reset at
 the first GNSS epoch with speed above ``ins_gnss.init_motion_speed_mps``; the event

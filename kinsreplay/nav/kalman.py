@@ -52,7 +52,7 @@ def discretize(F: np.ndarray, Qc: np.ndarray, dt: float) -> tuple[np.ndarray, np
     n = F.shape[0]
     Fdt = F * dt
     Phi = np.eye(n) + Fdt + 0.5 * (Fdt @ Fdt)
-    Qd = 0.5 * dt * (Phi @ Qc @ Phi.T + Qc)
+    Qd = 0.5 * dt * (Phi @ Qc @ np.ascontiguousarray(Phi.T) + Qc)
     symmetrize(Qd)
     return Phi, Qd
 
@@ -71,15 +71,15 @@ def van_loan(F: np.ndarray, Qc: np.ndarray, dt: float) -> tuple[np.ndarray, np.n
     M[:n, n:] = Qc
     M[n:, n:] = F.T
     E = expm(M * dt)
-    Phi = E[n:, n:].T
+    Phi = np.ascontiguousarray(E[n:, n:].T)
     Qd = Phi @ E[:n, n:]
-    return Phi, 0.5 * (Qd + Qd.T)
+    return Phi, np.ascontiguousarray(0.5 * (Qd + Qd.T))
 
 
 @njit(cache=True)
 def propagate(P: np.ndarray, Phi: np.ndarray, Qd: np.ndarray) -> None:
     """Covariance prediction ``P <- Phi P Phi^T + Qd`` in place (symmetrised)."""
-    P[:, :] = Phi @ P @ Phi.T + Qd
+    P[:, :] = Phi @ np.ascontiguousarray(P) @ np.ascontiguousarray(Phi.T) + Qd
     symmetrize(P)
 
 
