@@ -14,7 +14,8 @@ One step from t_{k-1} to t_k = t_{k-1} + dt, given the increments of this interv
 of the specific force, m/s, both FRD) and those of the previous interval:
 
 1. velocity (old attitude and position):
-       dv_b   = dv + 1/2 dtheta x dv + 1/12 (dtheta_prev x dv + dv_prev x dtheta)
+       dv_b   = dv + 1/2 dtheta x dv + 1/6 dtheta x (dtheta x dv)                (rotation)
+                   + 1/12 (dtheta_prev x dv + dv_prev x dtheta)                   (sculling)
        u      = C_nb(q_{k-1}) dv_b
        dv_n   = u - 1/2 zeta_v x u,          zeta_v = (w_ie + w_en)(lat, h, v)_{k-1} dt
        v_k    = v_{k-1} + dv_n + (g_n - (2 w_ie + w_en) x v_{k-1}) dt,   g_n = [0, 0, gamma(lat, h)]
@@ -30,6 +31,10 @@ of the specific force, m/s, both FRD) and those of the previous interval:
 The inverse (``_increments_kernel``) solves these same equations for ``dtheta`` and ``dv``
 given consecutive states: two 3x3 linear systems per sample, so a trajectory turned into
 increments and integrated again reproduces its attitude and velocity to rounding error.
+
+The second-order rotation term 1/6 dtheta x (dtheta x dv) (the next term of the exact
+compensation for a constant rate over the interval) matters under angular vibration in gravity:
+without it a 1 deg, 10 Hz roll vibration at 200 Hz rectifies to 3e-5 m/s^2 (3 micro-g).
 
 The hot path uses scalar arithmetic only (no temporary arrays) to reach > 1e6 samples/s.
 """
@@ -136,9 +141,14 @@ def strapdown_step(state: np.ndarray, dtheta: np.ndarray, dv: np.ndarray,
     wx, wy, wz = dv_prev[0], dv_prev[1], dv_prev[2]
 
     # 1. velocity: rotation compensation and two-sample sculling (Savage 7.2.2.2)
-    bx = ux + 0.5 * (ty * uz - tz * uy) + ((py * uz - pz * uy) + (wy * tz - wz * ty)) / 12.0
-    by = uy + 0.5 * (tz * ux - tx * uz) + ((pz * ux - px * uz) + (wz * tx - wx * tz)) / 12.0
-    bz = uz + 0.5 * (tx * uy - ty * ux) + ((px * uy - py * ux) + (wx * ty - wy * tx)) / 12.0
+    tu = tx * ux + ty * uy + tz * uz
+    tt = tx * tx + ty * ty + tz * tz
+    bx = (ux + 0.5 * (ty * uz - tz * uy) + (tx * tu - ux * tt) / 6.0
+          + ((py * uz - pz * uy) + (wy * tz - wz * ty)) / 12.0)
+    by = (uy + 0.5 * (tz * ux - tx * uz) + (ty * tu - uy * tt) / 6.0
+          + ((pz * ux - px * uz) + (wz * tx - wx * tz)) / 12.0)
+    bz = (uz + 0.5 * (tx * uy - ty * ux) + (tz * tu - uz * tt) / 6.0
+          + ((px * uy - py * ux) + (wx * ty - wy * tx)) / 12.0)
     an, ae, ad = _rotate(qw, qx, qy, qz, bx, by, bz)
     zn, ze, zd, cn, ce, cd = _nav_rate(lat, h, vn, ve)
     zn *= dt
@@ -279,22 +289,23 @@ def _increments_kernel(t: np.ndarray, q: np.ndarray, v: np.ndarray, lat: np.ndar
         m[2, 2] = 1.0
         an, ae, ad = _solve3(m, dvn, dve, dvd)
         bx, by, bz = _rotate(qw0, -qx0, -qy0, -qz0, an, ae, ad)
-        # (I + [dtheta x]/2 + [dtheta_prev x]/12) dv = dv_b - dv_prev x dtheta / 12
+        # (I + [dtheta x]/2 + [dtheta x]^2/6 + [dtheta_prev x]/12) dv = dv_b - dv_prev x dtheta / 12
         rx_ = bx - (wy * tz - wz * ty) / 12.0
         ry_ = by - (wz * tx - wx * tz) / 12.0
         rz_ = bz - (wx * ty - wy * tx) / 12.0
         sx = 0.5 * tx + px / 12.0
         sy = 0.5 * ty + py / 12.0
         sz = 0.5 * tz + pz / 12.0
-        m[0, 0] = 1.0
-        m[0, 1] = -sz
-        m[0, 2] = sy
-        m[1, 0] = sz
-        m[1, 1] = 1.0
-        m[1, 2] = -sx
-        m[2, 0] = -sy
-        m[2, 1] = sx
-        m[2, 2] = 1.0
+        tt = (tx * tx + ty * ty + tz * tz) / 6.0
+        m[0, 0] = 1.0 + tx * tx / 6.0 - tt
+        m[0, 1] = -sz + tx * ty / 6.0
+        m[0, 2] = sy + tx * tz / 6.0
+        m[1, 0] = sz + ty * tx / 6.0
+        m[1, 1] = 1.0 + ty * ty / 6.0 - tt
+        m[1, 2] = -sx + ty * tz / 6.0
+        m[2, 0] = -sy + tz * tx / 6.0
+        m[2, 1] = sx + tz * ty / 6.0
+        m[2, 2] = 1.0 + tz * tz / 6.0 - tt
         ux, uy, uz = _solve3(m, rx_, ry_, rz_)
 
         dtheta[k - 1, 0] = tx
