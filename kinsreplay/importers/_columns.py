@@ -9,6 +9,7 @@ a value that is not a number, it is parsed again as text and converted column by
 
 from __future__ import annotations
 
+from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass
 
 import numpy as np
@@ -43,7 +44,7 @@ def parse_block(data: bytes, first_line: int, names: list[str], wanted: list[str
     ``whitespace=True`` runs of blanks and tabs separate the fields (KF-GINS text files).
     """
     if whitespace:
-        data = _normalise_whitespace(data)
+        data = normalise_whitespace(data)
         delimiter = " "
     n_lines = data.count(b"\n") + (0 if data.endswith(b"\n") else 1)
     bad_rows: list[int] = []
@@ -91,7 +92,7 @@ def parse_block(data: bytes, first_line: int, names: list[str], wanted: list[str
     return block.take(keep) if not keep.all() else block
 
 
-def _normalise_whitespace(data: bytes) -> bytes:
+def normalise_whitespace(data: bytes) -> bytes:
     """Turn runs of blanks/tabs into one space and strip them at line ends."""
     import re
 
@@ -133,3 +134,53 @@ def reject_rows(block: ColumnBlock, bad: np.ndarray, reason: str, report: Source
         report.reject(reason, block.lines[bad])
         return block.take(~bad)
     return block
+
+
+#: the first sample's dt is the median of this many first intervals
+FIRST_DT_INTERVALS = 100
+
+
+def stream_rows(blocks: Iterable[tuple[int, bytes]], names: list[str], wanted: list[str],
+                report: SourceReport, validate: Callable[[ColumnBlock], ColumnBlock],
+                time_column: str = "time_s", whitespace: bool = False,
+                ) -> Iterator[tuple[ColumnBlock, np.ndarray]]:
+    """Parse, validate and time-order blocks of lines; yield ``(rows, dt)`` per block.
+
+    ``validate`` rejects rows by content; then rows whose time is not after every earlier
+    kept row are rejected.  ``dt`` is each row's interval to the previous kept row; the first
+    row gets the median of the first :data:`FIRST_DT_INTERVALS` intervals (the first rows are
+    held until that many are known, so the result does not depend on the block size).
+    Strict reports raise after each block.
+    """
+    last_time = -np.inf
+    head: list[ColumnBlock] | None = []
+    for first_line, data in blocks:
+        block = parse_block(data, first_line, names, wanted, report, whitespace=whitespace)
+        block = validate(block)
+        t = block.columns[time_column]
+        order_ok = t > np.maximum.accumulate(np.concatenate(([last_time], t[:-1])))
+        block = reject_rows(block, ~order_ok, "time not after the previous sample", report)
+        report.check()
+        if len(block) == 0:
+            continue
+        dt = np.diff(block.columns[time_column], prepend=last_time)
+        last_time = float(block.columns[time_column][-1])
+        if head is not None:
+            head.append(block)
+            if sum(len(b) for b in head) <= FIRST_DT_INTERVALS:
+                continue
+            block, dt = _first_rows(head, time_column)
+            head = None
+        yield block, dt
+    if head:
+        yield _first_rows(head, time_column)
+
+
+def _first_rows(head: list[ColumnBlock], time_column: str) -> tuple[ColumnBlock, np.ndarray]:
+    """Join the held first blocks; the first dt is the median of the first intervals."""
+    cols = {k: np.concatenate([b.columns[k] for b in head]) for k in head[0].columns}
+    block = ColumnBlock(cols, np.concatenate([b.lines for b in head]))
+    t = cols[time_column]
+    dt = np.diff(t, prepend=np.nan)
+    dt[0] = float(np.median(dt[1: FIRST_DT_INTERVALS + 1])) if t.size > 1 else np.nan
+    return block, dt

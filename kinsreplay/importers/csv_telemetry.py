@@ -25,15 +25,13 @@ import numpy as np
 
 from kinsreplay import channels
 from kinsreplay.errors import InputError
-from kinsreplay.importers._columns import ColumnBlock, parse_block, reject_rows
+from kinsreplay.importers._columns import ColumnBlock, reject_rows, stream_rows
 from kinsreplay.importers._text import DEFAULT_BLOCK_BYTES, LineBlocks
 from kinsreplay.importers.report import SourceReport
 
 DEG = np.pi / 180.0
 CELSIUS_ZERO_K = 273.15
 MICROTESLA = 1e-6
-#: the first IMU sample's dt is the median of this many first intervals
-FIRST_DT_INTERVALS = 100
 
 
 @dataclass(frozen=True)
@@ -211,41 +209,10 @@ def read_csv(path: str | os.PathLike[str], kind: str, report: SourceReport, axes
     wanted = [c for c in names if c in spec.required or c in spec.optional]
     # pyarrow needs unique, non-empty names for every field
     field_names = [n if n else f"_unnamed_{i}" for i, n in enumerate(names)]
-    last_time = -np.inf
-    head: list[ColumnBlock] = []  # the first rows, held until FIRST_DT_INTERVALS + 1 are known
-    for first_line, data in blocks:
-        block = parse_block(data, first_line, field_names, wanted, report)
-        block = _validate(block, spec, report)
-        t = block.columns["time_s"]
-        order_ok = t > np.maximum.accumulate(np.concatenate(([last_time], t[:-1])))
-        block = reject_rows(block, ~order_ok, "time not after the previous sample", report)
-        report.check()
-        if len(block) == 0:
-            continue
-        dt = np.diff(block.columns["time_s"], prepend=last_time)
-        last_time = float(block.columns["time_s"][-1])
-        if head is not None:
-            head.append(block)
-            if sum(len(b) for b in head) <= FIRST_DT_INTERVALS:
-                continue
-            block, dt = _first_rows(head)
-            head = None
-        yield spec.convert(block.columns, dt, axes)
-    if head:
-        block, dt = _first_rows(head)
+    for block, dt in stream_rows(blocks, field_names, wanted, report, lambda b: _validate(b, spec, report)):
         yield spec.convert(block.columns, dt, axes)
     report.read = max(blocks.lines - 1, 0)
     report.notes["sha256"] = blocks.sha256
-
-
-def _first_rows(head: list[ColumnBlock]) -> tuple[ColumnBlock, np.ndarray]:
-    """Join the held first blocks; the first dt is the median of the first intervals."""
-    cols = {k: np.concatenate([b.columns[k] for b in head]) for k in head[0].columns}
-    block = ColumnBlock(cols, np.concatenate([b.lines for b in head]))
-    t = cols["time_s"]
-    dt = np.diff(t, prepend=np.nan)
-    dt[0] = float(np.median(dt[1: FIRST_DT_INTERVALS + 1])) if t.size > 1 else np.nan
-    return block, dt
 
 
 def _validate(block: ColumnBlock, spec: CsvSpec, report: SourceReport) -> ColumnBlock:
