@@ -458,3 +458,47 @@ def test_interrupted_write_leaves_no_file(tmp_path: Path) -> None:
         w.write_records("/imu", imu_records(100))
         raise RuntimeError("boom")
     assert not path.exists() and not list(tmp_path.iterdir())
+
+
+def _library_file(path: Path, n: int, **writer_options) -> np.ndarray:
+    """Write n kins.Imu messages with the mcap library's own writer; return the records."""
+    from mcap.writer import Writer
+
+    from kinsreplay.store.schemas import file_descriptor_set
+
+    Imu = message_class("kins.Imu")
+    imu = imu_records(n)
+    with open(path, "wb") as f:
+        w = Writer(f, **writer_options)
+        w.start()
+        sid = w.register_schema("kins.Imu", "protobuf", file_descriptor_set("kins.Imu"))
+        cid = w.register_channel("/imu", "protobuf", sid)
+        for rec in imu:
+            ns = round(float(rec["time_s"]) * 1e9)
+            msg = Imu(**{k: float(rec[k]) for k in imu.dtype.names})
+            w.add_message(cid, log_time=ns, data=msg.SerializeToString(), publish_time=ns)
+        w.finish()
+    return imu
+
+
+def test_unchunked_file_without_indexes(tmp_path: Path) -> None:
+    from mcap.writer import IndexType
+
+    path = tmp_path / "flat.mcap"
+    imu = _library_file(path, 120, use_chunking=False, index_types=IndexType.NONE)
+    with McapReader(path) as r:
+        assert r.topics()["/imu"].count == 120
+        assert same_bits(r.read("/imu"), imu)
+
+
+def test_truncated_library_file_recovers_leading_chunks(tmp_path: Path) -> None:
+    path = tmp_path / "lib.mcap"
+    imu = _library_file(path, 2000, chunk_size=20000)
+    cut = tmp_path / "libcut.mcap"
+    cut.write_bytes(path.read_bytes()[: path.stat().st_size // 2])
+    with pytest.raises(InputError, match="truncated"):
+        McapReader(cut)
+    with McapReader(cut, recover=True) as r:
+        got = r.read("/imu")
+    assert 0 < len(got) == r.recovered_messages < 2000
+    assert same_bits(got, imu[: len(got)])

@@ -57,12 +57,16 @@ def encode_messages(
 
 
 @numba.njit(cache=True)
-def _scan_messages(buf: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, int]:
+def _scan_messages(
+    buf: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, int]:
     """Walk the records of an uncompressed chunk.
 
-    Returns (payload_start int64, payload_len int64, channel_id int64, log_time uint64, status)
-    for every Message record; status 0 = well formed, else the byte offset + 1 of the first
-    record that runs past the end of the buffer or is too short for a message header.
+    Returns (payload_start int64, payload_len int64, channel_id int64, log_time uint64,
+    defs int64 (k, 3), status): the first four for every Message record; ``defs`` holds
+    (opcode, body start, body length) of the Schema and Channel records; status 0 = well
+    formed, else the byte offset + 1 of the first record that runs past the end of the buffer
+    or is too short for a message header.
     """
     n_bytes = buf.shape[0]
     # upper bound on the number of messages: every record is at least 9 bytes
@@ -71,6 +75,8 @@ def _scan_messages(buf: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray,
     lens = np.empty(cap, dtype=np.int64)
     chans = np.empty(cap, dtype=np.int64)
     times = np.empty(cap, dtype=np.uint64)
+    defs = np.empty((16, 3), dtype=np.int64)
+    n_defs = 0
     pos = 0
     k = 0
     status = 0
@@ -99,8 +105,17 @@ def _scan_messages(buf: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray,
             starts[k] = body + 22
             lens[k] = end - (body + 22)
             k += 1
+        elif op == 0x03 or op == 0x04:
+            if n_defs == defs.shape[0]:
+                grown = np.empty((2 * n_defs, 3), dtype=np.int64)
+                grown[:n_defs] = defs
+                defs = grown
+            defs[n_defs, 0] = op
+            defs[n_defs, 1] = body
+            defs[n_defs, 2] = end - body
+            n_defs += 1
         pos = end
-    return starts[:k], lens[:k], chans[:k], times[:k], status
+    return starts[:k], lens[:k], chans[:k], times[:k], defs[:n_defs], status
 
 
 @numba.njit(cache=True)
@@ -142,8 +157,10 @@ class ChunkMessages:
 
     def __init__(self, data: bytes | bytearray | memoryview) -> None:
         self.buf = np.frombuffer(data, dtype=np.uint8)
-        starts, lens, chans, times, status = _scan_messages(self.buf)
+        starts, lens, chans, times, defs, status = _scan_messages(self.buf)
         self.status = int(status)
+        #: (opcode, body bytes) of the Schema (3) and Channel (4) records in the chunk
+        self.definitions = [(int(op), self.buf[int(a) : int(a) + int(n)].tobytes()) for op, a, n in defs]
         self.starts = starts
         self.lens = lens
         self.chans = chans

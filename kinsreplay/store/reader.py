@@ -34,7 +34,6 @@ from kinsreplay.store.writer import (
     OP_CHUNK_INDEX,
     OP_DATA_END,
     OP_FOOTER,
-    OP_HEADER,
     OP_MESSAGE_INDEX,
     OP_METADATA,
     OP_METADATA_INDEX,
@@ -44,6 +43,7 @@ from kinsreplay.store.writer import (
 
 OP_MESSAGE = 0x05
 FOOTER_RECORD_SIZE = 1 + 8 + 20
+_NO_INDEX = "no chunk index"
 
 
 @dataclass(frozen=True)
@@ -82,6 +82,7 @@ class _Chunk:
     channels: frozenset[int] | None  # None: unknown (no message index)
     mi_offsets: dict[int, int]
     mi_length: int
+    raw: bool = False  # an uncompressed run of records outside chunks (unchunked files)
 
 
 class _Buf:
@@ -171,10 +172,14 @@ class McapReader:
             if self.recover:
                 self._verify_chunks()
             return
-        if not self.recover:
+        if problem == _NO_INDEX:
+            # a complete file without a chunk index (unchunked, or no summary): scan it
+            self._scan(strict=not self.recover)
+        elif not self.recover:
             raise self._err(f"{problem}; try --recover to read the intact part")
-        self.damage.append(problem)
-        self._scan()
+        else:
+            self.damage.append(problem)
+            self._scan(strict=False)
         self._verify_chunks()
 
     def _read_summary(self) -> str | None:
@@ -188,7 +193,7 @@ class McapReader:
             return "truncated or corrupted: no MCAP footer at the end of the file"
         summary_start, summary_offset_start, summary_crc = struct.unpack_from("<QQI", tail, 9)
         if summary_start == 0:
-            return "the file has no summary section (no chunk index)"
+            return _NO_INDEX
         footer_pos = self._size - FOOTER_RECORD_SIZE - 8
         if not 8 <= summary_start <= footer_pos:
             return "corrupted: footer points outside the file"
@@ -198,6 +203,7 @@ class McapReader:
             return "corrupted: summary CRC mismatch"
         buf = _Buf(summary)
         counts: dict[int, int] | None = None
+        n_messages = 0
         try:
             while buf.pos < len(summary):
                 op = buf.u("B")
@@ -219,6 +225,7 @@ class McapReader:
                         _Chunk(offset, clen, start, end, frozenset(mi) if mi else None, mi, mi_len)
                     )
                 elif op == OP_STATISTICS:
+                    n_messages = body.u("Q")
                     body.pos = 8 + 2 + 4 * 4 + 16
                     end_counts = body.pos + body.u("I")
                     counts = {}
@@ -232,6 +239,8 @@ class McapReader:
         for c in self._chunks:
             if c.offset + c.length > self._size:
                 return "corrupted: chunk index points outside the file"
+        if not self._chunks and n_messages:
+            return _NO_INDEX
         if counts is not None and all(c.channels is not None for c in self._chunks):
             self._counts = counts
         return None
@@ -250,25 +259,29 @@ class McapReader:
         enc = body.s()
         self.channels[cid] = _ChannelRec(cid, sid, topic, enc)
 
-    def _scan(self) -> None:
-        """Recover: walk the data section record by record until the end or the damage."""
+    def _scan(self, strict: bool) -> None:
+        """Walk the data section record by record (a file without chunk index, or recovery):
+        chunks, schemas, channels, metadata, and runs of messages outside chunks.  ``strict``:
+        damage raises InputError; otherwise reading stops at the damage, which is noted."""
         self.schemas.clear()
         self.channels.clear()
         self._chunks.clear()
         self._metadata_pos.clear()
         self._counts = None
         pos = 8
-        loose = 0
+        problem = None
         while True:
             if pos + 9 > self._size:
                 if pos < self._size:
-                    self.damage.append(f"truncated at byte {pos}")
+                    problem = f"truncated at byte {pos}"
+                elif strict:
+                    problem = "truncated: the file ends without a data-end record"
                 break
             self._f.seek(pos)
             op, length = struct.unpack("<BQ", self._f.read(9))
             end = pos + 9 + length
             if end > self._size:
-                self.damage.append(f"truncated inside a record at byte {pos}")
+                problem = f"truncated inside a record at byte {pos}"
                 break
             if op in (OP_DATA_END, OP_FOOTER):
                 break
@@ -282,24 +295,44 @@ class McapReader:
                 elif op == OP_METADATA:
                     self._metadata_pos.append((pos, 9 + length))
                 elif op == OP_MESSAGE:
-                    loose += 1
-                elif op not in (OP_HEADER, OP_MESSAGE_INDEX, OP_METADATA_INDEX) and op > 0x0F:
-                    pass
+                    if length < 22:
+                        raise ValueError("message record too short")
+                    (t,) = struct.unpack_from("<Q", self._f.read(22), 6)
+                    last = self._chunks[-1] if self._chunks else None
+                    if (
+                        last is not None
+                        and last.raw
+                        and last.offset + last.length == pos
+                        and last.length < 4 << 20
+                    ):
+                        last.length += 9 + length
+                        last.start, last.end = min(last.start, t), max(last.end, t)
+                    else:
+                        self._chunks.append(_Chunk(pos, 9 + length, t, t, None, {}, 0, raw=True))
             except (ValueError, UnicodeDecodeError, struct.error):
-                self.damage.append(f"corrupted record at byte {pos}")
+                problem = f"corrupted record at byte {pos}"
                 break
             pos = end
-        if loose:
-            self.damage.append(f"{loose} messages outside chunks were skipped")
+        if problem is not None:
+            if strict:
+                raise self._err(f"{problem}; try --recover to read the intact part")
+            self.damage.append(problem)
 
     def _verify_chunks(self) -> None:
-        """Recover: decode every chunk once; note the damaged ones, count the intact messages."""
+        """Decode every chunk once (files scanned without a chunk index, and recovery): learn
+        the channels of each chunk and any schema/channel defined inside chunks, note damaged
+        chunks (when recovering), count the intact messages."""
         total = 0
         counts: dict[int, int] = {}
         for i, c in enumerate(self._chunks):
             cm = self._load(i)
             if cm is None:
                 continue
+            for op, body in cm.definitions:  # schemas and channels defined inside chunks
+                try:
+                    (self._add_schema if op == OP_SCHEMA else self._add_channel)(_Buf(body))
+                except (ValueError, UnicodeDecodeError, struct.error):
+                    self.damage.append(f"unreadable {'schema' if op == OP_SCHEMA else 'channel'} record")
             ids, n = np.unique(cm.chans, return_counts=True)
             c.channels = frozenset(int(x) for x in ids)
             for cid, k in zip(ids, n, strict=True):
@@ -340,6 +373,11 @@ class McapReader:
         rec = self._f.read(c.length)
         if len(rec) != c.length:
             raise ValueError("file ends inside the chunk")
+        if c.raw:
+            cm = ChunkMessages(rec)
+            if cm.status:
+                raise ValueError(f"bad record framing at byte {c.offset + cm.status - 1}")
+            return cm
         b = _Buf(rec)
         if b.u("B") != OP_CHUNK:
             raise ValueError("no chunk record at the indexed offset")
@@ -357,7 +395,6 @@ class McapReader:
         data = memoryview(rec)[b.pos : b.pos + dlen]
         try:
             if compression == "zstd":
-
                 raw: Any = _zstd_decompressor().decompress(data, max_output_size=usize)
             elif compression == "lz4":
                 import lz4.frame
