@@ -85,7 +85,8 @@ class _AirHold:
 def export_csv(mcap_path: str | Path, csv_path: str | Path, rate_hz: float | None = None,
                block_s: float = 60.0) -> dict[str, int]:
     """Write the comparison CSV of replay output ``mcap_path``; returns counts (rows, epochs read)."""
-    import pandas as pd
+    import pyarrow as pa
+    import pyarrow.csv as pacsv
 
     from kinsreplay.analysis.errors import ErrorStream
     from kinsreplay.fileio import atomic_output
@@ -114,32 +115,46 @@ def export_csv(mcap_path: str | Path, csv_path: str | Path, rate_hz: float | Non
         columns = csv_columns(with_air)
         counts = {"epochs_read": 0, "rows": 0}
         pending_air: dict[str, np.ndarray] = {c: np.empty(0) for c in AIR_COLUMNS}
+        mode_codes = np.array(sorted(_MODE_NAMES), dtype=np.int64)
+        mode_names = [_MODE_NAMES[int(k)] for k in mode_codes]
 
-        with atomic_output(csv_path) as tmp, open(tmp, "w", newline="") as f:
-            f.write(",".join(columns) + "\n")
+        schema = pa.schema([(c, pa.string() if c == "mode" else pa.int64() if c in ("gnss_used", "in_outage")
+                             else pa.float64()) for c in columns])
+        wopts = pacsv.WriteOptions(quoting_style="none", quoting_header="none")
+        with atomic_output(csv_path) as tmp, pacsv.CSVWriter(str(tmp), schema, write_options=wopts) as f:
 
             def emit(sol: np.ndarray, err: np.ndarray | None, air_cols: dict[str, np.ndarray]) -> None:
                 if len(sol) == 0:
                     return
+                n_rows = len(sol)
                 cols: dict[str, np.ndarray] = {"time_s": sol["time_s"], **_state_columns(sol)}
                 if stream is not None:
                     cols.update(_state_columns(stream.last_reference, "ref_"))
-                else:
-                    cols.update({c: np.full(len(sol), np.nan) for c in REF_COLUMNS})
                 names = ("north_m", "east_m", "down_m", "horizontal_m", "vn_mps", "ve_mps", "vd_mps")
-                for c, n in zip(ERR_COLUMNS[:7], names, strict=True):
-                    cols[c] = err[n] if err is not None else np.full(len(sol), np.nan)
-                for c, n in zip(ERR_COLUMNS[7:], ("roll_rad", "pitch_rad", "heading_rad"), strict=True):
-                    cols[c] = err[n] * DEG if err is not None else np.full(len(sol), np.nan)
-                cols["mode"] = np.array([_MODE_NAMES.get(int(m), str(int(m))) for m in sol["mode"]],
-                                        dtype=object)
+                if err is not None:
+                    for c, n in zip(ERR_COLUMNS[:7], names, strict=True):
+                        cols[c] = err[n]
+                    for c, n in zip(ERR_COLUMNS[7:], ("roll_rad", "pitch_rad", "heading_rad"), strict=True):
+                        cols[c] = err[n] * DEG
+                codes = sol["mode"].astype(np.int64)
                 cols["gnss_used"] = sol["gnss_used"].astype(np.int64)
                 cols["in_outage"] = sol["in_outage"].astype(np.int64)
                 if with_air:
                     cols.update(air_cols)
-                pd.DataFrame({c: cols[c] for c in columns}).to_csv(
-                    f, header=False, index=False, float_format="%.12g", na_rep="", lineterminator="\n")
-                counts["rows"] += len(sol)
+                arrays = []
+                for c in columns:
+                    if c == "mode":
+                        idx = pa.array(np.searchsorted(mode_codes, codes))
+                        names_arr = pa.DictionaryArray.from_arrays(idx, pa.array(mode_names))
+                        arrays.append(names_arr.cast(pa.string()))
+                    elif c in cols:
+                        v = np.asarray(cols[c])
+                        mask = ~np.isfinite(v) if v.dtype.kind == "f" else None
+                        arrays.append(pa.array(v, mask=mask))
+                    else:
+                        arrays.append(pa.nulls(n_rows, pa.float64()))
+                f.write_table(pa.Table.from_arrays(arrays, schema=schema))
+                counts["rows"] += n_rows
 
             for _t0, _t1, block in reader.iter_blocks(read_topics, block_s=block_s):
                 sol = block.get(NAV_SOLUTION)

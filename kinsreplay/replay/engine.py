@@ -226,7 +226,9 @@ def run_replay(input_path: str | Path, output_path: str | Path, options: ReplayO
         check_channels(options.mode, input_path, topics)
         if topics[IMU].count == 0:
             raise KinsError(f"{input_path}: /imu has no samples")
-        rec_start, rec_end = topics[IMU].start_s, topics[IMU].end_s
+        inputs = [i for t, i in topics.items() if i.count and not t.startswith(("/nav/", "/replay/"))]
+        rec_start = min(i.start_s for i in inputs)            # the recording's start: its first message
+        rec_end = topics[IMU].end_s
         outages, outage_notes = resolve_outages(options, rec_start, rec_end, rc["outage_margin_s"])
         ref_topic = resolve_reference(options.against, topics)
         aid_topics = [c for c in MODE_USES[options.mode] if c != IMU and c in topics]

@@ -1,7 +1,8 @@
 """Replay options and the simulated GNSS outages.
 
 Outages are given as ``--gnss-outage START:DURATION`` (repeatable; seconds, START from the
-start of the recording, i.e. of its ``/imu`` channel) or ``--outage-schedule
+start of the recording, i.e. its first message on any input channel; the recording ends with
+its last IMU sample) or ``--outage-schedule
 random:COUNT:DURATION --seed N`` (COUNT outages of DURATION seconds at random times: the
 recording after the first ``margin`` seconds is cut into COUNT equal slots and each outage is
 placed uniformly at random inside its slot, so they never overlap; the same seed gives the
@@ -154,7 +155,7 @@ def resolve_outages(options: ReplayOptions, rec_start_s: float, rec_end_s: float
                     ) -> tuple[list[tuple[float, float]], list[str]]:
     """All outages on the recording's clock, sorted and merged; and the notes about them.
 
-    ``rec_start_s``/``rec_end_s``: the recording's span (its ``/imu`` channel), s.
+    ``rec_start_s``/``rec_end_s``: the recording's span (first input message, last IMU sample), s.
     """
     notes: list[str] = []
     intervals: list[tuple[float, float]] = []
