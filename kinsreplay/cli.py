@@ -29,11 +29,17 @@ app = typer.Typer(
 COMMANDS: list[tuple[str, str]] = [
     ("info", "kinsreplay.commands.info"),
     ("batch", "kinsreplay.commands.batch"),
+    ("replay", "kinsreplay.commands.replay"),
+    ("stats", "kinsreplay.commands.stats"),
+    ("compare", "kinsreplay.commands.compare"),
+    ("export", "kinsreplay.commands.export"),
 ]
 #: command groups: (name, module); the module defines ``app`` (a typer.Typer)
 GROUPS: list[tuple[str, str]] = [
     ("config", "kinsreplay.commands.config_cmd"),
     ("import", "kinsreplay.commands.import_cmd"),
+    ("simulate", "kinsreplay.commands.simulate"),
+    ("calibrate", "kinsreplay.commands.calibrate"),
 ]
 
 _state = {"debug": False}
