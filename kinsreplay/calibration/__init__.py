@@ -1,0 +1,1 @@
+"""Fitting calibration tables from calibration recordings (gyro rate-table sessions)."""

@@ -1,0 +1,178 @@
+"""Least-squares fit of the wave gyros' calibration tables from a rate-table session.
+
+Input: ``/imu`` records of a session (see ``kinsreplay.sim.gyro_calibration`` for the layout)
+and its segment list: for each axis, static intervals and constant-rate intervals in both
+directions at several temperatures, with the true rate along the tested axis (table rate +
+Earth rate).  Per axis (body FRD), with segment means of the measured rate u and of the
+resonant frequency f over each segment less ``settle_s`` at both ends:
+
+1. bias table c(FC): static segments give c_i = mean(u) - true rate at f_i; c is the
+   piecewise-linear function on the grid FC that fits them in least squares (hat-function
+   basis, a light second-difference regularisation keeps unsupported nodes well defined);
+2. scale tables mk+(FC, RC), mk-(FC, RC): rate segments give mk_i = true rate / (mean(u) -
+   c(f_i)) at (f_i, |mean(u) - c(f_i)|); for each sign, mk is the bilinear function on FC x RC
+   fitting them in least squares (tensor hat basis).
+
+Grids: FC defaults to the mean f of each temperature plateau (so the tables hold the
+calibration points themselves), or ``freq_points`` equally spaced over the measured range;
+RC defaults to the magnitudes of the table rates.  The fit report gives, per axis, the RMS
+and maximum residuals of the bias (deg/h) and of the scale factor (ppm) at the segments (zero
+when the grid has one node per data point: then the tables interpolate the points) and the
+largest standard error of a segment mean (white-noise std / sqrt(samples)), which bounds how
+well each table value is known.
+Method: the multi-position rate-table calibration of Titterton & Weston (Strapdown Inertial
+Navigation Technology, 2nd ed., sec. 8.3), with the tables of the paper's Algorithm 1.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from kinsreplay.errors import InputError
+from kinsreplay.nav.gyrocomp import AXES, DPH, DPS, AxisCalibration, GyroCalibration
+
+
+def hat_basis(grid: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """Design matrix (len(x), len(grid)) of piecewise-linear interpolation on ``grid`` (clamped)."""
+    x = np.asarray(x, dtype=float)
+    A = np.zeros((x.size, grid.size))
+    if grid.size == 1:
+        A[:, 0] = 1.0
+        return A
+    xc = np.clip(x, grid[0], grid[-1])
+    i = np.clip(np.searchsorted(grid, xc, side="right") - 1, 0, grid.size - 2)
+    w = (xc - grid[i]) / (grid[i + 1] - grid[i])
+    rows = np.arange(x.size)
+    A[rows, i] = 1.0 - w
+    A[rows, i + 1] = w
+    return A
+
+
+def _second_difference(n: int) -> np.ndarray:
+    if n < 3:
+        return np.zeros((0, n))
+    D = np.zeros((n - 2, n))
+    for k in range(n - 2):
+        D[k, k:k + 3] = [1.0, -2.0, 1.0]
+    return D
+
+
+def _lsq(A: np.ndarray, y: np.ndarray, reg: np.ndarray, lam: float) -> np.ndarray:
+    """min |A p - y|^2 + lam^2 |reg p|^2 (lam scaled to A's norm)."""
+    scale = lam * max(float(np.linalg.norm(A)), 1e-300) / max(A.shape[0], 1) ** 0.5
+    M = np.vstack([A, scale * reg]) if reg.size else A
+    rhs = np.concatenate([y, np.zeros(reg.shape[0])]) if reg.size else y
+    p, *_ = np.linalg.lstsq(M, rhs, rcond=None)
+    return p
+
+
+def segment_means(imu: np.ndarray, segments: list[dict[str, Any]], settle_s: float) -> list[dict[str, Any]]:
+    """Per segment: mean rate and frequency (3,), std of the rate, sample count (settling trimmed)."""
+    t = np.asarray(imu["time_s"], dtype=float)
+    gyro = np.column_stack([imu[f"gyro_{a}"] for a in AXES]).astype(float)
+    freq = np.column_stack([imu[f"gyro_freq_{a}"] for a in AXES]).astype(float)
+    out = []
+    for seg in segments:
+        lo = np.searchsorted(t, seg["t0_s"] + settle_s, side="right")
+        hi = np.searchsorted(t, seg["t1_s"] - settle_s, side="right")
+        if hi - lo < 2:
+            continue
+        g, f = gyro[lo:hi], freq[lo:hi]
+        if np.any(~np.isfinite(g)) or np.any(~np.isfinite(f)):
+            ok = np.all(np.isfinite(g), axis=1) & np.all(np.isfinite(f), axis=1)
+            g, f = g[ok], f[ok]
+            if len(g) < 2:
+                continue
+        out.append({**seg, "u": g.mean(axis=0), "f": f.mean(axis=0), "u_std": g.std(axis=0), "n": len(g)})
+    return out
+
+
+def _fit_axis(k: int, segs: list[dict[str, Any]], freq_points: int | None, rate_grid_rps: np.ndarray | None,
+              reg: float, origin: str) -> tuple[AxisCalibration, dict[str, float]]:
+    name = AXES[k]
+    own = [s for s in segs if s["axis"] == name]
+    static = [s for s in own if s["kind"] == "static"]
+    rate = [s for s in own if s["kind"] == "rate"]
+    if not static:
+        raise InputError(f"{origin}: no static segments for gyro axis {name}")
+    if not any(s["true_rate_rps"] > 0 for s in rate) or not any(s["true_rate_rps"] < 0 for s in rate):
+        raise InputError(f"{origin}: gyro axis {name} needs rate segments in both directions")
+    # frequency grid
+    if freq_points is None:
+        temps = sorted({s["temp_c"] for s in segs})
+        fc = np.sort(np.array([np.mean([s["f"][k] for s in segs if s["temp_c"] == T]) for T in temps]))
+    else:
+        f_all = np.array([s["f"][k] for s in own])
+        fc = np.linspace(f_all.min(), f_all.max(), freq_points)
+    if fc.size > 1 and np.any(np.diff(fc) <= 0):
+        raise InputError(f"{origin}: gyro axis {name}: temperature plateaus with the same resonant frequency")
+    # bias
+    fs = np.array([s["f"][k] for s in static])
+    cs = np.array([s["u"][k] - s["true_rate_rps"] for s in static])
+    A = hat_basis(fc, fs)
+    c = _lsq(A, cs, _second_difference(fc.size), reg)
+    res_b = cs - A @ c
+    # scale factors
+    rc = (np.array(sorted({abs(s["table_rate_rps"]) for s in rate})) if rate_grid_rps is None
+          else np.asarray(rate_grid_rps, dtype=float))
+    tabs = {}
+    res_s = []
+    for sign in (1.0, -1.0):
+        sel = [s for s in rate if np.sign(s["true_rate_rps"]) == sign]
+        fr = np.array([s["f"][k] for s in sel])
+        b = hat_basis(fc, fr) @ c
+        r = np.array([s["u"][k] for s in sel]) - b
+        mk = np.array([s["true_rate_rps"] for s in sel]) / r
+        Af = hat_basis(fc, fr)
+        Ar = hat_basis(rc, np.abs(r))
+        A2 = (Af[:, :, None] * Ar[:, None, :]).reshape(len(sel), -1)
+        D = np.vstack([np.kron(_second_difference(fc.size), np.eye(rc.size)),
+                       np.kron(np.eye(fc.size), _second_difference(rc.size))]) \
+            if (fc.size > 2 or rc.size > 2) else np.zeros((0, fc.size * rc.size))
+        p = _lsq(A2, mk, D, reg)
+        tabs[sign] = p.reshape(fc.size, rc.size)
+        res_s.append(mk - A2 @ p)
+    rs = np.concatenate(res_s)
+    # standard errors of the segment means (white noise): how well each point is known
+    se_b = np.array([s["u_std"][k] / np.sqrt(s["n"]) for s in static])
+    se_s = np.array([s["u_std"][k] / np.sqrt(s["n"]) / abs(s["true_rate_rps"]) for s in rate])
+    report = {"static_segments": float(len(static)), "rate_segments": float(len(rate)),
+              "bias_rms_dph": float(np.sqrt(np.mean(res_b**2)) / DPH),
+              "bias_max_dph": float(np.max(np.abs(res_b)) / DPH),
+              "scale_rms_ppm": float(np.sqrt(np.mean(rs**2)) * 1e6),
+              "scale_max_ppm": float(np.max(np.abs(rs)) * 1e6),
+              "bias_stderr_dph": float(np.max(se_b) / DPH), "scale_stderr_ppm": float(np.max(se_s) * 1e6)}
+    return AxisCalibration(fc, c, rc, tabs[1.0], tabs[-1.0]), report
+
+
+def fit_gyro_calibration(imu: np.ndarray, segments: list[dict[str, Any]], *, freq_points: int | None = None,
+                         rate_grid_dps: list[float] | None = None, settle_s: float = 1.0, reg: float = 1e-6,
+                         origin: str = "calibration", info: dict[str, str] | None = None,
+                         ) -> tuple[GyroCalibration, dict[str, dict[str, float]]]:
+    """Fit the tables of all three axes: ``(GyroCalibration, report per axis)``.
+
+    ``freq_points``: number of FC points (None: one per temperature plateau);
+    ``rate_grid_dps``: the RC grid in deg/s (None: the table-rate magnitudes); ``settle_s``
+    trimmed at both ends of each segment; ``reg`` the relative weight of the smoothing term.
+    """
+    if freq_points is not None and freq_points < 1:
+        raise InputError(f"{origin}: --freq-points must be at least 1")
+    segs = segment_means(imu, segments, settle_s)
+    if not segs:
+        raise InputError(f"{origin}: no calibration segment holds data "
+                         "(check the schedule against the /imu times)")
+    rate_grid = None if rate_grid_dps is None else np.asarray(sorted(rate_grid_dps), dtype=float) * DPS
+    axes, report = [], {}
+    for k in range(3):
+        ax, rep = _fit_axis(k, segs, freq_points, rate_grid, reg, origin)
+        axes.append(ax)
+        report[AXES[k]] = rep
+    meta = dict(info or {})
+    for name, rep in report.items():
+        meta[f"residual_{name}"] = (f"bias rms {rep['bias_rms_dph']:.3f} deg/h max {rep['bias_max_dph']:.3f} "
+                                    f"(point std error {rep['bias_stderr_dph']:.3f}); scale rms "
+                                    f"{rep['scale_rms_ppm']:.1f} ppm max {rep['scale_max_ppm']:.1f} "
+                                    f"(point std error {rep['scale_stderr_ppm']:.1f})")
+    return GyroCalibration(axes, meta), report
