@@ -1,0 +1,180 @@
+"""INS/GNSS filters on short simulated drives (tests/test_filter_support.py): convergence, bias
+estimation, gating, outages (paper vs full), smoother, in-motion heading alignment."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from test_filter_support import DPH, MG, config, drive, errors, initial_state, run_mode
+
+from kinsreplay import channels
+from kinsreplay.nav.ins_gnss import InsGnssMode
+from kinsreplay.nav.measurements import SRC_GNSS_POS
+
+D = 180.0 / math.pi
+
+
+@pytest.fixture(scope="module")
+def run():
+    # 240 s: 20 s still, then S-turns at up to 15 m/s; gyro biases (30, -20, 25) deg/h,
+    # accel biases (0.8, -0.6, 0.5) mg, ARW 0.3 deg/sqrt(h), VRW 0.05 m/s/sqrt(h);
+    # GNSS 10 Hz, 1.5 m / 0.05 m/s white noise.
+    return drive(240.0, seed=1)
+
+
+@pytest.fixture(scope="module")
+def outage_run():
+    return drive(300.0, seed=2)
+
+
+def test_full_filter_converges_from_stated_initial_errors(run) -> None:
+    # initial errors: 3 m north, 2 deg heading, 0.1 deg roll and pitch, biases unknown
+    mode = InsGnssMode(config(), initial_state(run, heading_err_deg=2.0, level_err_deg=0.1), "full")
+    sol, inn, _bias, _ev = run_mode(mode, run)
+    assert len(sol) == len(run.imu)
+    assert np.all(sol["mode"] == channels.MODE_CODES["ins-gnss"])
+    e = errors(sol, run)
+    late = e["t"] > 120.0
+    assert np.percentile(e["hor"][late], 95) < 0.6
+    assert np.max(np.abs(e["roll"][late])) * D < 0.08
+    assert np.max(np.abs(e["pitch"][late])) * D < 0.08
+    assert np.max(np.abs(e["heading"][late])) * D < 0.3
+    assert np.max(np.abs(e["vn"][late])) < 0.1
+    # the filter's own sigmas are consistent with the errors (within 3 sigma nearly always)
+    assert np.mean(np.abs(e["n"][late]) < 3 * sol["pos_std_n_m"][late]) > 0.97
+    assert np.mean(np.abs(e["heading"][late]) < 3 * sol["heading_std_rad"][late]) > 0.9
+    # every GNSS epoch gave a position and a velocity update, none rejected
+    gnss_inn = inn[inn["source"] <= 1]
+    assert len(gnss_inn) == 2 * len(run.gnss)
+    assert gnss_inn["rejected"].sum() == 0
+
+
+def test_full_filter_estimates_injected_biases(run) -> None:
+    mode = InsGnssMode(config(), initial_state(run), "full")
+    _sol, _inn, bias, _ev = run_mode(mode, run)
+    last = bias[-1]
+    est_g = np.array([last["gyro_bias_x"], last["gyro_bias_y"], last["gyro_bias_z"]])
+    est_a = np.array([last["acc_bias_x"], last["acc_bias_y"], last["acc_bias_z"]])
+    # tolerances: gyro 6 deg/h per axis (of 20-30 deg/h injected), accelerometer 0.25 mg
+    np.testing.assert_allclose(est_g / DPH, run.gyro_bias / DPH, atol=6.0)
+    np.testing.assert_allclose(est_a / MG, run.acc_bias / MG, atol=0.25)
+    # the reported sigmas shrank from their initial values (30 deg/h, 1 mg)
+    assert last["gyro_bias_std_z"] / DPH < 10.0
+    assert last["acc_bias_std_z"] / MG < 0.2
+
+
+def test_gating_rejects_a_50_m_gnss_jump_and_counts_it(run) -> None:
+    jumped = run.gnss.copy()
+    k = int(np.searchsorted(jumped["time_s"], 150.0))
+    jumped["lat_rad"][k] += 50.0 / 6.36e6        # 50 m north for one epoch
+    from dataclasses import replace
+
+    bad = replace(run, gnss=jumped)
+    mode = InsGnssMode(config(), initial_state(run), "full")
+    sol, inn, _bias, events = run_mode(mode, bad)
+    pos = inn[inn["source"] == SRC_GNSS_POS]
+    hit = pos[np.isclose(pos["time_s"], jumped["time_s"][k])]
+    assert len(hit) == 1 and hit["rejected"][0] == 1 and hit["nis"][0] > 100.0
+    assert hit["r0"][0] == pytest.approx(-50.0, abs=6.0)     # INS minus GNSS, north (+ 1.5 m noise)
+    assert pos["rejected"].sum() == 1
+    assert mode.metadata()["gnss_position_rejected"] == 1
+    assert any(kind == "measurement_rejected" and "gnss position" in d for _t, kind, d in events)
+    e = errors(sol, run)
+    around = (e["t"] > 149.0) & (e["t"] < 152.0)
+    assert np.max(e["hor"][around]) < 0.6
+
+
+def test_paper_filter_drifts_fast_in_an_outage_and_full_filter_far_less(outage_run) -> None:
+    drop = (200.0, 260.0)
+    out = {}
+    for est in ("paper", "full"):
+        mode = InsGnssMode(config(), initial_state(outage_run), est)
+        sol, _inn, bias, events = run_mode(mode, outage_run, drop=drop)
+        e = errors(sol, outage_run)
+        window = (e["t"] >= drop[0]) & (e["t"] <= drop[1])
+        out[est] = (e, window, sol, events, bias)
+    e_p, w, sol_p, ev_p, bias_p = out["paper"]
+    e_f, _, sol_f, ev_f, _ = out["full"]
+    max_p = e_p["hor"][w].max()
+    max_f = e_f["hor"][w].max()
+    assert max_p > 40.0                       # no bias states: tens of metres in one minute
+    assert max_f < 20.0 and max_p > 4.0 * max_f
+    assert bias_p is None                     # the paper filter estimates no sensor errors
+    # free-inertial during the outage (mode 3), back to ins-gnss at the first fix
+    mid = (sol_f["time_s"] > 205.0) & (sol_f["time_s"] < 255.0)
+    assert np.all(sol_f["mode"][mid] == channels.MODE_CODES["free-inertial"])
+    switches = [(t, d) for t, k, d in ev_f if k == "mode_switch"]
+    assert switches[0][1] == "ins-gnss -> free-inertial" and drop[0] < switches[0][0] < drop[0] + 1.5
+    assert switches[1][1] == "free-inertial -> ins-gnss"
+    assert switches[1][0] == pytest.approx(drop[1], abs=0.11)
+    # position recovers within 1 s of the first fix
+    after = (e_f["t"] > drop[1] + 1.0) & (e_f["t"] < drop[1] + 10.0)
+    assert e_f["hor"][after].max() < 1.0
+
+
+def test_smoother_is_never_worse_than_the_forward_filter(outage_run) -> None:
+    drop = (200.0, 260.0)
+    mode = InsGnssMode(config(), initial_state(outage_run), "full", smooth=True)
+    sol, _inn, _bias, _ev = run_mode(mode, outage_run, drop=drop)
+    smooth = np.concatenate([mode.smoothed(sol[i:i + 5000]) for i in range(0, len(sol), 5000)])
+    ef = errors(sol, outage_run)
+    es = errors(smooth, outage_run)
+    sel = ef["t"] > 60.0
+    for key in ("hor", "vn", "ve", "roll", "pitch", "heading"):
+        rms_f = np.sqrt(np.mean(ef[key][sel] ** 2))
+        rms_s = np.sqrt(np.mean(es[key][sel] ** 2))
+        assert rms_s <= rms_f * 1.001, key
+    w = (ef["t"] >= drop[0]) & (ef["t"] <= drop[1])
+    assert es["hor"][w].max() < 0.3 * ef["hor"][w].max()
+    # smoothed sigmas are smaller than the forward ones in the outage
+    assert np.all(smooth["pos_std_n_m"][w] <= sol["pos_std_n_m"][w] + 1e-9)
+    assert mode.metadata()["smoother_epochs"] >= 10 * 240 + 59   # GNSS epochs + 1 Hz across the outage
+
+
+def test_in_motion_heading_alignment_without_a_heading(run) -> None:
+    init = initial_state(run, heading_err_deg=70.0, method="stationary-level+heading-unknown")
+    mode = InsGnssMode(config(), init, "full")
+    sol, _inn, _bias, events = run_mode(mode, run)
+    kinds = [k for _t, k, _d in events]
+    assert "init_motion" in kinds
+    t_align = [t for t, k, _d in events if k == "init_motion"][0]
+    assert 20.0 < t_align < 30.0                # once the speed passes 3 m/s
+    assert np.all(np.isnan(sol["heading_std_rad"][sol["time_s"] < t_align - 0.2]))
+    e = errors(sol, run)
+    late = e["t"] > 150.0
+    assert np.max(np.abs(e["heading"][late])) * D < 0.5
+    assert np.percentile(e["hor"][late], 95) < 0.8
+    assert mode.metadata()["heading"] == "gnss-velocity-in-motion"
+
+
+def test_gnss_lever_arm_is_compensated() -> None:
+    # antenna 1.2 m ahead and 0.8 m above the IMU: fixes are of the antenna
+    run = drive(150.0, seed=4)
+    lever = np.array([1.2, 0.0, -0.8])
+    from kinsreplay.nav.attitude import euler_to_quat_array, quat_to_dcm_array
+    from kinsreplay.nav.earth import radii
+
+    g = run.gnss.copy()
+    idx = np.searchsorted(run.truth[:, 0], g["time_s"] - 1e-9)
+    tr = run.truth[idx]
+    C = quat_to_dcm_array(euler_to_quat_array(tr[:, 7], tr[:, 8], tr[:, 9]))
+    off = C @ lever
+    RM = np.array([radii(x)[0] for x in tr[:, 1]])
+    RN = np.array([radii(x)[1] for x in tr[:, 1]])
+    g["lat_rad"] += off[:, 0] / (RM + tr[:, 3])
+    g["lon_rad"] += off[:, 1] / ((RN + tr[:, 3]) * np.cos(tr[:, 1]))
+    g["alt_m"] -= off[:, 2]
+    from dataclasses import replace
+
+    moved = replace(run, gnss=g)
+    res = {}
+    for name, arm in (("with", lever.tolist()), ("without", [0.0, 0.0, 0.0])):
+        mode = InsGnssMode(config(lever_arm_m=arm), initial_state(run), "full")
+        sol, *_ = run_mode(mode, moved)
+        e = errors(sol, moved)
+        late = e["t"] > 80.0
+        res[name] = (np.sqrt(np.mean(e["hor"][late] ** 2)), np.sqrt(np.mean(e["d"][late] ** 2)))
+    assert res["with"][0] < 0.5 and res["with"][1] < 0.6
+    assert res["without"][0] > 0.8 and res["without"][1] > 0.6
