@@ -43,6 +43,7 @@ import numpy as np
 
 from kinsreplay import channels
 from kinsreplay.errors import InputError
+from kinsreplay.importers._resample import interp_with_gaps
 from kinsreplay.importers.report import SourceReport
 
 GAUSS_T = 1e-4
@@ -68,17 +69,7 @@ def _vec(d: dict[str, np.ndarray], name: str) -> np.ndarray:
 
 
 def _interp(t_to: np.ndarray, t_from: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """Linear interpolation of ``v(t_from)`` at ``t_to``; NaN outside or across gaps."""
-    if t_from.size == 0:
-        return np.full(t_to.shape, np.nan)
-    out = np.interp(t_to, t_from, v)
-    i = np.searchsorted(t_from, t_to)
-    lo = t_from[np.clip(i - 1, 0, t_from.size - 1)]
-    hi = t_from[np.clip(i, 0, t_from.size - 1)]
-    exact = t_from[np.clip(i, 0, t_from.size - 1)] == t_to
-    bad = ((i == 0) | (i == t_from.size) | (hi - lo > MAX_INTERP_GAP_S)) & ~exact
-    out[bad] = np.nan
-    return out
+    return interp_with_gaps(t_to, t_from, v, MAX_INTERP_GAP_S)
 
 
 def _time_key(d: dict[str, np.ndarray]) -> np.ndarray:
