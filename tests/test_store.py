@@ -502,3 +502,19 @@ def test_truncated_library_file_recovers_leading_chunks(tmp_path: Path) -> None:
         got = r.read("/imu")
     assert 0 < len(got) == r.recovered_messages < 2000
     assert same_bits(got, imu[: len(got)])
+
+
+def test_writer_without_with_block_and_empty_file(tmp_path: Path) -> None:
+    w = McapWriter(tmp_path / "plain.mcap")
+    w.write_records("/imu", imu_records(5))
+    assert not (tmp_path / "plain.mcap").exists()  # still under its temporary name
+    w.close()
+    with McapWriter(tmp_path / "empty.mcap"):
+        pass
+    with McapReader(tmp_path / "plain.mcap") as r:
+        assert len(r.read("/imu")) == 5
+    with McapReader(tmp_path / "empty.mcap") as r:
+        assert r.topics() == {} and r.metadata() == {}
+        assert list(r.iter_blocks([])) == []
+    with pytest.raises(KinsError, match="output folder"):
+        McapWriter(tmp_path / "no" / "such" / "dir.mcap").open()

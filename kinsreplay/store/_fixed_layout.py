@@ -40,20 +40,60 @@ def encode_messages(
         channel_id: MCAP channel id.
         sequence0: sequence number of the first record (incremented per message, mod 2**32).
     """
-    rec_dtype = layout.message_record_dtype()
     n = len(records)
-    out = np.empty(n, dtype=rec_dtype)
-    raw = out.view(np.uint8).reshape(n, rec_dtype.itemsize)
-    raw[:, MESSAGE_HEADER_SIZE:] = layout.template
-    out["opcode"] = OPCODE_MESSAGE
-    out["length"] = rec_dtype.itemsize - 9
-    out["channel_id"] = channel_id
-    out["sequence"] = (np.arange(sequence0, sequence0 + n, dtype=np.uint64) & 0xFFFFFFFF).astype(np.uint32)
-    out["log_time"] = log_time
-    out["publish_time"] = log_time
-    for name in layout.dtype.names:
-        out["p_" + name] = records[name]
-    return raw.reshape(-1)
+    size = MESSAGE_HEADER_SIZE + layout.payload_size
+    out = np.empty((n, size), dtype=np.uint8)
+    src = np.ascontiguousarray(records).view(np.uint8).reshape(n, layout.dtype.itemsize)
+    _encode_fixed(
+        out,
+        src,
+        np.ascontiguousarray(log_time, dtype=np.uint64),
+        channel_id,
+        sequence0 & 0xFFFFFFFF,
+        layout.template,
+        layout.value_offsets + MESSAGE_HEADER_SIZE,
+        layout.record_offsets,
+        layout.value_widths,
+    )
+    return out.reshape(-1)
+
+
+@numba.njit(cache=True)
+def _put_le(out: np.ndarray, r: int, pos: int, value: np.uint64, nbytes: int) -> None:
+    for b in range(nbytes):
+        out[r, pos + b] = np.uint8((value >> np.uint64(8 * b)) & np.uint64(0xFF))
+
+
+@numba.njit(cache=True)
+def _encode_fixed(
+    out: np.ndarray,
+    src: np.ndarray,
+    log_time: np.ndarray,
+    channel_id: int,
+    sequence0: int,
+    template: np.ndarray,
+    dst_off: np.ndarray,
+    src_off: np.ndarray,
+    width: np.ndarray,
+) -> None:
+    """Fill ``out`` (n, 31 + payload) with MCAP message records: header, then the payload
+    template (tag bytes) with each field's value bytes copied from the record rows ``src``."""
+    n, size = out.shape
+    length = np.uint64(size - 9)
+    for r in range(n):
+        out[r, 0] = OPCODE_MESSAGE
+        _put_le(out, r, 1, length, 8)
+        _put_le(out, r, 9, np.uint64(channel_id), 2)
+        _put_le(out, r, 11, np.uint64((sequence0 + r) & 0xFFFFFFFF), 4)
+        _put_le(out, r, 15, log_time[r], 8)
+        _put_le(out, r, 23, log_time[r], 8)
+        for j in range(template.shape[0]):
+            out[r, MESSAGE_HEADER_SIZE + j] = template[j]
+        for f in range(dst_off.shape[0]):
+            d = dst_off[f]
+            a = src_off[f]
+            for b in range(width[f]):
+                out[r, d + b] = src[r, a + b]
 
 
 @numba.njit(cache=True)

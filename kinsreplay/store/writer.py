@@ -180,7 +180,10 @@ class McapWriter:
     # low level ---------------------------------------------------------------------------
     def _write(self, data: bytes | memoryview) -> None:
         if self._f is None:
-            raise RuntimeError("McapWriter is not open (use it as a context manager)")
+            if self._closed:
+                raise RuntimeError(f"{self.path}: McapWriter is already closed")
+            self.open()  # used without a with-block: open on first write, close() finishes
+            assert self._f is not None
         self._f.write(data)
         self._crc = zlib.crc32(data, self._crc)
         self._pos += len(data)
