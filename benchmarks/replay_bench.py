@@ -1,0 +1,147 @@
+"""End-to-end replay benchmark: ``replay --mode ins-gnss`` on simulated 200 Hz drives.
+
+Run as ``.venv/bin/python -m benchmarks.replay_bench [--hours H] [--long-hours L] [--quick]``.
+
+Data: the simulator's drive scenario (``kinsreplay.sim.recording.simulate("drive")``: the
+KINS sensor set, IMU at 200 Hz, GNSS 10 Hz, air and magnetometer 50 Hz, reference 10 Hz, truth
+50 Hz), one hour by default. The long recording for the memory figure is made of consecutive
+one-hour simulated drives (different seeds, times shifted so the file is one continuous
+clock), written hour by hour so the builder itself stays small.
+
+Figures printed:
+* end-to-end throughput (read MCAP, full INS/GNSS filter, write every output at the IMU rate,
+  errors, statistics; no --rrd): IMU samples per second of wall time (target >= 500,000);
+* the extra wall time of ``--rrd`` and of ``--smooth``, each alone;
+* peak RSS of the replay process (VmHWM, each replay in a fresh subprocess) for H hours and
+  for L hours (target: within 1.5x);
+* determinism: two runs give byte-identical /nav/solution and /nav/error.
+Each replay runs once after a warm-up run (numba caches compiled) on a 2-core machine shared
+with other work, so the figures carry that noise.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+
+def build_recording(path: Path, hours: float, seed0: int = 1) -> None:
+    """Consecutive simulated one-hour drives (the last one cut to the remainder) into one MCAP."""
+    from kinsreplay.sim.recording import simulate
+    from kinsreplay.store import McapWriter
+
+    with McapWriter(path, metadata={"benchmark": {"builder": "benchmarks/replay_bench.py",
+                                                  "hours": f"{hours:g}"}}) as w:
+        remaining = hours * 3600.0
+        offset = 0.0
+        k = 0
+        while remaining > 1.0:
+            seg = min(3600.0, remaining)
+            rec = simulate("drive", seed=seed0 + k, duration_s=seg)
+            for topic, recs in rec.channels.items():
+                recs = recs.copy()
+                recs["time_s"] = recs["time_s"] + offset
+                if offset > 0:
+                    recs = recs[recs["time_s"] > offset]      # no duplicated epoch at the seam
+                w.write_records(topic, recs)
+            del rec
+            offset += seg
+            remaining -= seg
+            k += 1
+
+
+_CHILD = r"""
+import json, sys, time
+from pathlib import Path
+from kinsreplay.replay.engine import run_replay
+from kinsreplay.replay.options import ReplayOptions
+args = json.loads(sys.argv[1])
+t0 = time.perf_counter()
+stats = run_replay(Path(args["input"]), Path(args["output"]), ReplayOptions(
+    mode="ins-gnss", quiet=True, smooth=args["smooth"],
+    rrd_path=Path(args["rrd"]) if args["rrd"] else None,
+    gnss_outages=[tuple(o) for o in args["outages"]]))
+wall = time.perf_counter() - t0
+hwm = 0
+for line in open("/proc/self/status"):
+    if line.startswith("VmHWM:"):
+        hwm = int(line.split()[1]) * 1024
+print(json.dumps({"wall_s": wall, "peak_rss_bytes": hwm, "imu_samples": stats["throughput"]["imu_samples"],
+                  "horizontal_p95_m": stats["errors"]["horizontal_m"]["p95_abs"]}))
+"""
+
+
+def replay_child(inp: Path, out: Path, rrd: Path | None = None, smooth: bool = False,
+                 outages: list[tuple[float, float]] | None = None) -> dict:
+    """One replay in a fresh Python process; its wall time and peak RSS."""
+    arg = json.dumps({"input": str(inp), "output": str(out), "rrd": str(rrd) if rrd else "", "smooth": smooth,
+                      "outages": outages or []})
+    proc = subprocess.run([sys.executable, "-c", _CHILD, arg], capture_output=True, text=True, check=False)
+    if proc.returncode != 0:
+        raise RuntimeError(f"replay failed:\n{proc.stderr[-3000:]}")
+    return json.loads(proc.stdout.strip().splitlines()[-1])
+
+
+def _same_outputs(a: Path, b: Path) -> bool:
+    from kinsreplay.store import McapReader
+
+    with McapReader(a) as ra, McapReader(b) as rb:
+        return all(np.array_equal(ra.read(t).view(np.uint8), rb.read(t).view(np.uint8))
+                   for t in ("/nav/solution", "/nav/error"))
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--hours", type=float, default=1.0, help="length of the throughput recording, h")
+    ap.add_argument("--long-hours", type=float, default=10.0, help="length of the memory comparison, h")
+    ap.add_argument("--quick", action="store_true", help="0.1 h and 0.3 h instead (a smoke run)")
+    a = ap.parse_args()
+    hours, long_hours = (0.1, 0.3) if a.quick else (a.hours, a.long_hours)
+    with tempfile.TemporaryDirectory(prefix="kins-bench-") as tmpd:
+        tmp = Path(tmpd)
+        rec = tmp / "drive.mcap"
+        t0 = time.perf_counter()
+        build_recording(rec, hours)
+        print(f"data: {hours:g} h simulated drive (200 Hz IMU), built in {time.perf_counter() - t0:.1f} s, "
+              f"{rec.stat().st_size / 1e6:.1f} MB")
+        replay_child(rec, tmp / "warm.mcap")                       # numba caches, page cache
+        base = replay_child(rec, tmp / "a.mcap")
+        rate = base["imu_samples"] / base["wall_s"]
+        print(f"replay ins-gnss (full), no --rrd: {base['imu_samples']} IMU samples in "
+              f"{base['wall_s']:.2f} s = {rate:,.0f} samples/s (target >= 500,000); "
+              f"peak RSS {base['peak_rss_bytes'] / 1e6:.0f} MB; "
+              f"horizontal p95 {base['horizontal_p95_m']:.2f} m")
+        again = replay_child(rec, tmp / "b.mcap")
+        print(f"deterministic (/nav/solution, /nav/error byte-identical over two runs): "
+              f"{_same_outputs(tmp / 'a.mcap', tmp / 'b.mcap')}  (second run {again['wall_s']:.2f} s)")
+        with_rrd = replay_child(rec, tmp / "r.mcap", rrd=tmp / "r.rrd")
+        print(f"--rrd: +{with_rrd['wall_s'] - base['wall_s']:.2f} s ({with_rrd['wall_s']:.2f} s total), "
+              f".rrd {(tmp / 'r.rrd').stat().st_size / 1e6:.1f} MB")
+        outage = [(0.5 * hours * 3600.0, 60.0)]
+        with_smooth = replay_child(rec, tmp / "s.mcap", smooth=True, outages=outage)
+        print(f"--smooth: +{with_smooth['wall_s'] - base['wall_s']:.2f} s "
+              f"({with_smooth['wall_s']:.2f} s total), "
+              f"peak RSS {with_smooth['peak_rss_bytes'] / 1e6:.0f} MB")
+        for p in tmp.glob("*.mcap"):
+            if p != rec:
+                p.unlink()
+        long_rec = tmp / "long.mcap"
+        build_recording(long_rec, long_hours, seed0=100)
+        rec.unlink()
+        long = replay_child(long_rec, tmp / "l.mcap")
+        ratio = long["peak_rss_bytes"] / base["peak_rss_bytes"]
+        print(f"memory: peak RSS {base['peak_rss_bytes'] / 1e6:.0f} MB for {hours:g} h, "
+              f"{long['peak_rss_bytes'] / 1e6:.0f} MB for {long_hours:g} h: ratio {ratio:.2f} "
+              f"(target <= 1.5); "
+              f"{long_hours:g} h at {long['imu_samples'] / long['wall_s']:,.0f} samples/s")
+
+
+if __name__ == "__main__":
+    main()
