@@ -136,45 +136,30 @@ class _AidGate:
 
 
 class _ImuStage:
-    """IMU checks across block boundaries, then gyro compensation (if a calibration is given)."""
+    """IMU checks (stateful across blocks: :class:`kinsreplay.nav.imu_checks.ImuChecker`, limits
+    from ``[alignment.imu]``), then gyro compensation when a calibration is given."""
 
-    def __init__(self, max_gap_s: float, compensator: Any = None) -> None:
-        self.max_gap_s = max_gap_s
+    def __init__(self, config: dict[str, Any], compensator: Any = None) -> None:
+        from kinsreplay.nav.imu_checks import ImuChecker
+
+        self.checker = ImuChecker.from_config(config)
         self.compensator = compensator
-        self._tail: np.ndarray | None = None
-        self.reports: list[Any] = []
         self.samples_in = 0
         self.samples_out = 0
 
     def __call__(self, imu: np.ndarray) -> np.ndarray:
-        from kinsreplay.nav.imu_checks import check_imu
-
         self.samples_in += len(imu)
         if len(imu) == 0:
             return imu
-        if self._tail is not None:
-            checked, report = check_imu(np.concatenate([self._tail, imu]), self.max_gap_s)
-            checked = checked[checked["time_s"] > self._tail["time_s"][0]]
-        else:
-            checked, report = check_imu(imu, self.max_gap_s)
-        self.reports.append(report)
-        if len(checked):
-            self._tail = checked[-1:].copy()
+        checked = self.checker.process(imu)
         if self.compensator is not None and len(checked):
             checked = self.compensator.process(checked)
         self.samples_out += len(checked)
         return checked
 
-
-def _report_counts(reports: list[Any]) -> dict[str, int]:
-    """Sum the integer fields of the IMU check reports."""
-    total: dict[str, int] = {}
-    for r in reports:
-        fields = r.__dict__ if hasattr(r, "__dict__") else (r if isinstance(r, dict) else {})
-        for k, v in fields.items():
-            if isinstance(v, int | np.integer) and not isinstance(v, bool):
-                total[k] = total.get(k, 0) + int(v)
-    return total
+    def counts(self) -> dict[str, Any]:
+        """The IMU check report's counts."""
+        return self.checker.report.as_dict()
 
 
 def _compensator(options: ReplayOptions) -> Any:
@@ -241,7 +226,7 @@ def run_replay(input_path: str | Path, output_path: str | Path, options: ReplayO
             events.append((start, "outage_start", f"GNSS withheld for {dur:g} s"))
             events.append((start + dur, "outage_end", "GNSS restored"))
 
-        imu_stage = _ImuStage(rc["imu_max_gap_s"], _compensator(options))
+        imu_stage = _ImuStage(config, _compensator(options))
         gates = {c: _AidGate(initial.time_s) for c in aid_topics}
         withheld = 0
         airdata = None
@@ -293,7 +278,7 @@ def run_replay(input_path: str | Path, output_path: str | Path, options: ReplayO
                 w.write_messages(REPLAY_EVENTS, [{"time_s": t, "kind": k, "detail": d} for t, k, d in ev],
                                  [t for t, _, _ in ev])
                 w.copy_channels(reader, [t for t in topics if not t.startswith(("/nav/", "/replay/"))])
-                imu_counts = _report_counts(imu_stage.reports)
+                imu_counts = imu_stage.counts()
                 counts = {
                     "imu_samples_read": imu_stage.samples_in, "imu_samples_kept": imu_stage.samples_out,
                     "gnss_withheld_in_outages": withheld,
