@@ -267,6 +267,9 @@ def run_replay(input_path: str | Path, output_path: str | Path, options: ReplayO
                             continue
                         _handle(mode.step_block(imu, aids), sink, fwd_writer, events)
                     _handle(mode.finish(), sink, fwd_writer, events)
+                rep = imu_stage.checker.report
+                if rep.rejected or rep.repaired_values or rep.repaired_dt or rep.bridged_gaps:
+                    events.append((rec_end, "imu_check", rep.summary()))
                 if options.smooth:
                     _smooth_pass(mode, forward_tmp, input_path, ref_topic, sink, rc["block_s"])
                 sink.finish()
