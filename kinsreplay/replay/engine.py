@@ -118,7 +118,8 @@ class _AidGate:
     def __init__(self, start_s: float) -> None:
         self.start_s = start_s
         self.last = -math.inf
-        self.rejected = 0
+        self.rejected = 0          # not finite, repeated or out of order
+        self.before_start = 0      # valid, but before navigation starts (the alignment interval)
         self.accepted = 0
 
     def __call__(self, recs: np.ndarray) -> np.ndarray:
@@ -127,8 +128,11 @@ class _AidGate:
         t = recs["time_s"]
         tt = np.where(np.isfinite(t), t, -np.inf)
         prev = np.maximum.accumulate(np.concatenate(([self.last], tt[:-1])))
-        keep = np.isfinite(t) & (tt > prev) & (tt > self.start_s)
-        self.rejected += int(len(recs) - keep.sum())
+        ordered = np.isfinite(t) & (tt > prev)
+        early = ordered & (tt <= self.start_s)
+        keep = ordered & ~early
+        self.before_start += int(early.sum())
+        self.rejected += int(len(recs) - ordered.sum())
         self.accepted += int(keep.sum())
         if keep.any():
             self.last = max(self.last, float(tt[keep][-1]))
@@ -287,6 +291,7 @@ def run_replay(input_path: str | Path, output_path: str | Path, options: ReplayO
                     "gnss_withheld_in_outages": withheld,
                     **{f"{c.strip('/')}_accepted": g.accepted for c, g in gates.items()},
                     **{f"{c.strip('/')}_rejected": g.rejected for c, g in gates.items()},
+                    **{f"{c.strip('/')}_before_start": g.before_start for c, g in gates.items()},
                     **{f"imu_check_{k}": v for k, v in imu_counts.items()},
                     **{f"written_{k}": v for k, v in sink.counts.items()},
                     "events": len(ev),
