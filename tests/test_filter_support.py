@@ -103,8 +103,10 @@ def config(**ins_gnss):
     return load_config(overrides={"ins_gnss": ins_gnss} if ins_gnss else None)
 
 
-def run_mode(mode, run: SimRun, block_s: float = 10.0, drop: tuple[float, float] | None = None):
-    """Feed ``run`` to ``mode`` in blocks; ``drop`` = (start, end) s removes GNSS epochs."""
+def run_mode(mode, run: SimRun, block_s: float = 10.0, drop: tuple[float, float] | None = None,
+             air: np.ndarray | None = None):
+    """Feed ``run`` to ``mode`` in blocks; ``drop`` = (start, end) s removes GNSS epochs;
+    ``air``: ``/air`` records to pass as well."""
     imu, gnss = run.imu, run.gnss
     if drop is not None:
         gnss = gnss[(gnss["time_s"] < drop[0]) | (gnss["time_s"] >= drop[1])]
@@ -116,7 +118,10 @@ def run_mode(mode, run: SimRun, block_s: float = 10.0, drop: tuple[float, float]
         if not sel.any():
             continue
         gs = gnss[(gnss["time_s"] > a) & (gnss["time_s"] <= b)]
-        res = mode.step_block(imu[sel], {channels.GNSS: gs})
+        aids = {channels.GNSS: gs}
+        if air is not None:
+            aids[channels.AIR] = air[(air["time_s"] > a) & (air["time_s"] <= b)]
+        res = mode.step_block(imu[sel], aids)
         sols.append(res.records[channels.NAV_SOLUTION])
         inns.append(res.records[channels.NAV_INNOVATION])
         if channels.NAV_SENSOR_BIAS in res.records:
@@ -143,3 +148,51 @@ def errors(sol: np.ndarray, run: SimRun) -> dict[str, np.ndarray]:
     return {"t": sol["time_s"], "n": dn, "e": de, "d": dd, "hor": np.hypot(dn, de),
             "vn": sol["vn_mps"] - tr[:, 4], "ve": sol["ve_mps"] - tr[:, 5], "vd": sol["vd_mps"] - tr[:, 6],
             "roll": sol["roll_rad"] - tr[:, 7], "pitch": sol["pitch_rad"] - tr[:, 8], "heading": dhead}
+
+
+def flight(duration_s: float = 300.0, rate_hz: float = 200.0, seed: int = 3,
+           gyro_bias_dph=(30.0, -25.0, 20.0), acc_bias_mg=(0.5, -0.5, 0.5), aoa_deg: float = 0.0,
+           air_noise_pa: float = 2.0) -> tuple[SimRun, np.ndarray]:
+    """A maneuvering flight at 70 m/s TAS (no wind): banked turns up to 40 deg, climbs and
+    descents; body x along the air velocity (plus ``aoa_deg`` of pitch).  Returns the run and
+    its ``/air`` records (static and total pressure from C's standard atmosphere, total temperature)."""
+    from kinsreplay.nav.airdata import total_pressure
+    from kinsreplay.nav.atmosphere import geometric_to_geopotential, pressure, speed_of_sound, temperature
+
+    rng = np.random.default_rng(seed)
+    dt = 1.0 / rate_hz
+    t = np.arange(0.0, duration_s + dt / 2, dt)
+    V = 70.0
+    bank = 40.0 * DEG * np.sin(2 * math.pi * t / 60.0) * np.clip((t - 10.0) / 10.0, 0.0, 1.0)
+    yaw_rate = 9.81 * np.tan(bank) / V
+    heading = 1.0 + np.cumsum(yaw_rate) * dt
+    gamma = 5.0 * DEG * np.sin(2 * math.pi * t / 45.0) * np.clip((t - 5.0) / 10.0, 0.0, 1.0)
+    v = np.column_stack([V * np.cos(gamma) * np.cos(heading), V * np.cos(gamma) * np.sin(heading),
+                         -V * np.sin(gamma)])
+    lat, lon, h = positions_from_velocity(t, v, 55.4 * DEG, 43.8 * DEG, 800.0)
+    q = euler_to_quat_array(bank, gamma + aoa_deg * DEG, heading)
+    dth, dv = increments_from_trajectory(t, q, v, lat, lon, h)
+    bg = np.asarray(gyro_bias_dph) * DPH
+    ba = np.asarray(acc_bias_mg) * MG
+    n = len(t) - 1
+    imu = channels.empty_records(channels.IMU, n)
+    imu["time_s"] = t[1:]
+    imu["dt_s"] = dt
+    gyro = dth / dt + bg + rng.normal(0.0, 0.3 * DEG / 60.0 / math.sqrt(dt), (n, 3))
+    acc = dv / dt + ba + rng.normal(0.0, 0.05 / 60.0 / math.sqrt(dt), (n, 3))
+    for i, ax in enumerate("xyz"):
+        imu[f"gyro_{ax}"] = gyro[:, i]
+        imu[f"acc_{ax}"] = acc[:, i]
+    step = int(round(rate_hz / 50.0))
+    idx = np.arange(0, len(t), step)
+    H = geometric_to_geopotential(h[idx])
+    ps = pressure(H)
+    Ts = temperature(H)
+    mach = V / speed_of_sound(Ts)
+    air = channels.empty_records(channels.AIR, len(idx))
+    air["time_s"] = t[idx]
+    air["p_static_pa"] = ps + rng.normal(0.0, air_noise_pa, len(idx))
+    air["p_total_pa"] = total_pressure(mach, ps) + rng.normal(0.0, air_noise_pa, len(idx))
+    air["t_air_k"] = Ts * (1.0 + 0.2 * mach**2)
+    truth = np.column_stack([t, lat, lon, h, v, bank, gamma + aoa_deg * DEG, heading])
+    return SimRun(truth, imu, channels.empty_records(channels.GNSS, 0), bg, ba), air
