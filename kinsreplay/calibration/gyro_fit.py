@@ -89,6 +89,27 @@ def segment_means(imu: np.ndarray, segments: list[dict[str, Any]], settle_s: flo
     return out
 
 
+def _fit_scale(fc: np.ndarray, rc: np.ndarray, c: np.ndarray, rate: list[dict[str, Any]], k: int,
+               reg: float) -> tuple[dict[float, np.ndarray], list[np.ndarray]]:
+    """Scale-factor tables per sign given the bias table c on fc: (tables, residuals per sign)."""
+    tabs, res = {}, []
+    for sign in (1.0, -1.0):
+        sel = [s for s in rate if np.sign(s["true_rate_rps"]) == sign]
+        fr = np.array([s["f"][k] for s in sel])
+        Af = hat_basis(fc, fr)
+        r = np.array([s["u"][k] for s in sel]) - Af @ c
+        mk = np.array([s["true_rate_rps"] for s in sel]) / r
+        Ar = hat_basis(rc, np.abs(r))
+        A2 = (Af[:, :, None] * Ar[:, None, :]).reshape(len(sel), -1)
+        D = np.vstack([np.kron(_second_difference(fc.size), np.eye(rc.size)),
+                       np.kron(np.eye(fc.size), _second_difference(rc.size))]) \
+            if (fc.size > 2 or rc.size > 2) else np.zeros((0, fc.size * rc.size))
+        p = _lsq(A2, mk, D, reg)
+        tabs[sign] = p.reshape(fc.size, rc.size)
+        res.append(mk - A2 @ p)
+    return tabs, res
+
+
 def _fit_axis(k: int, segs: list[dict[str, Any]], freq_points: int | None, rate_grid_rps: np.ndarray | None,
               reg: float, origin: str) -> tuple[AxisCalibration, dict[str, float]]:
     name = AXES[k]
@@ -108,32 +129,23 @@ def _fit_axis(k: int, segs: list[dict[str, Any]], freq_points: int | None, rate_
         fc = np.linspace(f_all.min(), f_all.max(), freq_points)
     if fc.size > 1 and np.any(np.diff(fc) <= 0):
         raise InputError(f"{origin}: gyro axis {name}: temperature plateaus with the same resonant frequency")
-    # bias
-    fs = np.array([s["f"][k] for s in static])
-    cs = np.array([s["u"][k] - s["true_rate_rps"] for s in static])
-    A = hat_basis(fc, fs)
-    c = _lsq(A, cs, _second_difference(fc.size), reg)
-    res_b = cs - A @ c
-    # scale factors
     rc = (np.array(sorted({abs(s["table_rate_rps"]) for s in rate})) if rate_grid_rps is None
           else np.asarray(rate_grid_rps, dtype=float))
-    tabs = {}
-    res_s = []
-    for sign in (1.0, -1.0):
-        sel = [s for s in rate if np.sign(s["true_rate_rps"]) == sign]
-        fr = np.array([s["f"][k] for s in sel])
-        b = hat_basis(fc, fr) @ c
-        r = np.array([s["u"][k] for s in sel]) - b
-        mk = np.array([s["true_rate_rps"] for s in sel]) / r
-        Af = hat_basis(fc, fr)
-        Ar = hat_basis(rc, np.abs(r))
-        A2 = (Af[:, :, None] * Ar[:, None, :]).reshape(len(sel), -1)
-        D = np.vstack([np.kron(_second_difference(fc.size), np.eye(rc.size)),
-                       np.kron(np.eye(fc.size), _second_difference(rc.size))]) \
-            if (fc.size > 2 or rc.size > 2) else np.zeros((0, fc.size * rc.size))
-        p = _lsq(A2, mk, D, reg)
-        tabs[sign] = p.reshape(fc.size, rc.size)
-        res_s.append(mk - A2 @ p)
+    fs = np.array([s["f"][k] for s in static])
+    us = np.array([s["u"][k] for s in static])
+    ws = np.array([s["true_rate_rps"] for s in static])
+    A = hat_basis(fc, fs)
+    # pass 1: bias with a unit scale factor; pass 2: the static true rate (the Earth rate)
+    # scaled by the fitted scale factor, u = b + w / mk
+    mk_static = np.ones_like(ws)
+    for _ in range(2):
+        cs = us - ws / mk_static
+        c = _lsq(A, cs, _second_difference(fc.size), reg)
+        tabs, res_s = _fit_scale(fc, rc, c, rate, k, reg)
+        Af, Ar = hat_basis(fc, fs), hat_basis(rc, np.abs(ws))
+        A2 = (Af[:, :, None] * Ar[:, None, :]).reshape(len(ws), -1)
+        mk_static = np.where(ws >= 0, A2 @ tabs[1.0].ravel(), A2 @ tabs[-1.0].ravel())
+    res_b = cs - A @ c
     rs = np.concatenate(res_s)
     # standard errors of the segment means (white noise): how well each point is known
     se_b = np.array([s["u_std"][k] / np.sqrt(s["n"]) for s in static])
