@@ -30,23 +30,48 @@ def _csvs(d: Path) -> dict[str, Path]:
     t = np.round(np.arange(n) * 0.005, 6)
     rng = np.random.default_rng(7)
     imu = rng.normal(size=(n, 6))
-    (d / "imu.csv").write_text("time_s,gyro_x_dps,gyro_y_dps,gyro_z_dps,acc_x_mps2,acc_y_mps2,acc_z_mps2,temp_c\n"
-                               + "".join(f"{t[i]},{','.join(f'{x:.6f}' for x in imu[i])},25\n" for i in range(n)))
-    (d / "gnss.csv").write_text("time_s,lat_deg,lon_deg,alt_m,vn_mps,ve_mps,vd_mps,fix,sats,hdop,pos_std_m\n"
-                                "0.0,55.1,37.2,150,1,2,3,1,9,0.9,2\n1.0,55.2,37.3,151,1,2,3,1,9,0.9,2\n")
-    (d / "air.csv").write_text("time_s,p_static_pa,p_total_pa,t_air_c\n0.0,101325,101400,15\n0.1,101320,101401,15\n")
+    (d / "imu.csv").write_text(
+        "time_s,gyro_x_dps,gyro_y_dps,gyro_z_dps,acc_x_mps2,acc_y_mps2,acc_z_mps2,temp_c\n"
+        + "".join(f"{t[i]},{','.join(f'{x:.6f}' for x in imu[i])},25\n" for i in range(n))
+    )
+    (d / "gnss.csv").write_text(
+        "time_s,lat_deg,lon_deg,alt_m,vn_mps,ve_mps,vd_mps,fix,sats,hdop,pos_std_m\n"
+        "0.0,55.1,37.2,150,1,2,3,1,9,0.9,2\n1.0,55.2,37.3,151,1,2,3,1,9,0.9,2\n"
+    )
+    (d / "air.csv").write_text(
+        "time_s,p_static_pa,p_total_pa,t_air_c\n0.0,101325,101400,15\n0.1,101320,101401,15\n"
+    )
     (d / "mag.csv").write_text("time_s,mag_x_ut,mag_y_ut,mag_z_ut\n0.0,20,-1,45\n0.02,20,-1,45\n")
-    (d / "ref.csv").write_text("time_s,lat_deg,lon_deg,alt_m,roll_deg,pitch_deg,heading_deg,vn_mps\n"
-                               "0.0,55.1,37.2,150,1,2,350,1.5\n")
+    (d / "ref.csv").write_text(
+        "time_s,lat_deg,lon_deg,alt_m,roll_deg,pitch_deg,heading_deg,vn_mps\n0.0,55.1,37.2,150,1,2,350,1.5\n"
+    )
     np.save(d / "imu_values.npy", imu)
-    return {"imu": d / "imu.csv", "gnss": d / "gnss.csv", "air": d / "air.csv", "mag": d / "mag.csv",
-            "reference": d / "ref.csv"}
+    return {
+        "imu": d / "imu.csv",
+        "gnss": d / "gnss.csv",
+        "air": d / "air.csv",
+        "mag": d / "mag.csv",
+        "reference": d / "ref.csv",
+    }
 
 
 def _import_csv(d: Path, out: Path):
     f = _csvs(d)
-    return _run("csv", "--imu", f["imu"], "--gnss", f["gnss"], "--air", f["air"], "--mag", f["mag"],
-                "--reference", f["reference"], "-o", out)
+    return _run(
+        "csv",
+        "--imu",
+        f["imu"],
+        "--gnss",
+        f["gnss"],
+        "--air",
+        f["air"],
+        "--mag",
+        f["mag"],
+        "--reference",
+        f["reference"],
+        "-o",
+        out,
+    )
 
 
 def test_csv_round_trip(tmp_path):
@@ -57,8 +82,13 @@ def test_csv_round_trip(tmp_path):
     imu_in = np.round(np.load(tmp_path / "imu_values.npy"), 6)
     with McapReader(out) as r:
         topics = r.topics()
-        assert {t: topics[t].count for t in topics} == {"/imu": 250, "/gnss": 2, "/air": 2, "/mag": 2,
-                                                         "/reference": 1}
+        assert {t: topics[t].count for t in topics} == {
+            "/imu": 250,
+            "/gnss": 2,
+            "/air": 2,
+            "/mag": 2,
+            "/reference": 1,
+        }
         imu = r.read(channels.IMU)
         np.testing.assert_allclose(imu["gyro_x"], np.radians(imu_in[:, 0]), rtol=1e-12)
         np.testing.assert_allclose(imu["acc_z"], imu_in[:, 5], rtol=1e-12)
@@ -107,7 +137,9 @@ def test_into_and_replace(tmp_path):
     assert _run("nmea", log, "--role", "reference", "--into", out, "--replace").exit_code == 0
     with McapReader(out) as r:
         ref = r.read(channels.REFERENCE)
-        assert ref.size == 1 and ref["time_s"][0] == 0.70 and ref["heading_rad"][0] == pytest.approx(math.pi / 2)
+        assert (
+            ref.size == 1 and ref["time_s"][0] == 0.70 and ref["heading_rad"][0] == pytest.approx(math.pi / 2)
+        )
         assert r.read(channels.IMU).size == 250
 
 
@@ -116,7 +148,9 @@ def test_strict_leaves_no_output(tmp_path):
     p.write_text("time_s,mag_x_ut,mag_y_ut,mag_z_ut\n0,1,2,3\n0.1,1,bad,3\n")
     out = tmp_path / "m.mcap"
     res = _run("csv", "--mag", p, "--strict", "-o", out)
-    assert isinstance(res.exception, KinsError) and "line 3: not a number in column mag_y_ut" in str(res.exception)
+    assert isinstance(res.exception, KinsError) and "line 3: not a number in column mag_y_ut" in str(
+        res.exception
+    )
     assert not out.exists() and not list(tmp_path.glob(".m.mcap*"))
     res = _run("csv", "--mag", p, "-o", out, "--json")
     assert res.exit_code == 0
@@ -144,8 +178,16 @@ def test_ulog_gins_ros2_through_the_cli(tmp_path):
 
     bag = tmp_path / "bag.mcap"
     write_bag(bag, n_imu=40)
-    res = _run("ros2", bag, "--topic-pressure", "/static", "--topic-total-pressure", "/pitot",
-               "-o", tmp_path / "r.mcap")
+    res = _run(
+        "ros2",
+        bag,
+        "--topic-pressure",
+        "/static",
+        "--topic-total-pressure",
+        "/pitot",
+        "-o",
+        tmp_path / "r.mcap",
+    )
     assert res.exit_code == 0, res.output
     with McapReader(tmp_path / "r.mcap") as r:
         assert {t: i.count for t, i in r.topics().items()} == {"/imu": 40, "/gnss": 1, "/mag": 2, "/air": 4}
