@@ -518,3 +518,66 @@ def test_writer_without_with_block_and_empty_file(tmp_path: Path) -> None:
         assert list(r.iter_blocks([])) == []
     with pytest.raises(KinsError, match="output folder"):
         McapWriter(tmp_path / "no" / "such" / "dir.mcap").open()
+
+
+def test_library_stream_reader_validates_our_crcs(good_file) -> None:
+    """The mcap library's stream reader with CRC validation (chunks and data section) accepts the file."""
+    from mcap.records import Chunk, DataEnd, Footer
+    from mcap.stream_reader import StreamReader
+
+    path, imu = good_file
+    with open(path, "rb") as f:
+        records = list(StreamReader(f, validate_crcs=True, emit_chunks=False).records)
+    assert sum(1 for r in records if type(r).__name__ == "Message") == len(imu)
+    with open(path, "rb") as f:
+        kinds = {type(r) for r in StreamReader(f, validate_crcs=True, emit_chunks=True).records}
+    assert {Chunk, DataEnd, Footer} <= kinds
+
+
+_FUZZ_SOURCE: dict[str, bytes] = {}
+
+
+def _fuzz_bytes() -> tuple[bytes, np.ndarray]:
+    if not _FUZZ_SOURCE:
+        import tempfile
+
+        with tempfile.TemporaryDirectory() as d:
+            p = Path(d) / "f.mcap"
+            with McapWriter(p, chunk_size=2048, metadata={"m": {"k": "v"}}) as w:
+                w.write_records("/imu", imu_records(60))
+                w.write_messages("/replay/events", [{"time_s": 0.1, "kind": "k", "detail": "d"}], [0.1])
+            _FUZZ_SOURCE["data"] = p.read_bytes()
+    return _FUZZ_SOURCE["data"], imu_records(60)
+
+
+@given(
+    edits=st.lists(st.tuples(st.floats(0, 1), st.integers(0, 255)), min_size=1, max_size=6),
+    cut=st.one_of(st.none(), st.floats(0, 1)),
+    recover=st.booleans(),
+)
+def test_damaged_files_give_input_error_or_intact_data(tmp_path_factory, edits, cut, recover) -> None:
+    """Random byte damage and truncation: the reader returns correct messages or raises
+    a one-line KinsError/InputError naming the file; never another exception, never wrong values."""
+    data, imu = _fuzz_bytes()
+    buf = bytearray(data)
+    for where, value in edits:
+        buf[min(int(where * len(buf)), len(buf) - 1)] = value
+    if cut is not None:
+        buf = buf[: int(cut * len(buf))]
+    path = tmp_path_factory.mktemp("fz") / "fz.mcap"
+    path.write_bytes(bytes(buf))
+    try:
+        with McapReader(path, recover=recover) as r:
+            r.topics()
+            r.metadata()
+            if "/imu" in r.topics():
+                got = r.read("/imu")
+                # every record read back is one that was written: damage drops messages (chunk
+                # CRCs), never alters them
+                written = {row.tobytes() for row in imu}
+                assert all(row.tobytes() in written for row in got)
+                list(r.iter_blocks(["/imu"], block_s=0.1))
+            if "/replay/events" in r.topics():
+                r.read_messages("/replay/events")
+    except KinsError as exc:
+        assert "fz.mcap" in str(exc)

@@ -486,8 +486,12 @@ class McapReader:
                 raise self._err(
                     f"channel {ch.topic}: message does not decode as {layout.schema_name}: {exc}"
                 ) from None
-            for name in layout.dtype.names:
-                out[name][k] = getattr(msg, name)
+            try:
+                out[k] = tuple(getattr(msg, name) for name in layout.dtype.names)
+            except (AttributeError, TypeError, ValueError, OverflowError) as exc:
+                raise self._err(
+                    f"channel {ch.topic}: schema {layout.schema_name} in the file differs from kins-replay's ({exc})"
+                ) from None
         return out
 
     def _decoder(self, ch: _ChannelRec) -> Any:
@@ -500,9 +504,14 @@ class McapReader:
             s = self.schemas.get(ch.schema_id)
             if s is None or s.encoding != "protobuf" or ch.message_encoding != "protobuf":
                 raise self._err(f"channel {ch.topic}: not a protobuf channel (cannot decode)")
-            dec = DecoderFactory().decoder_for(
-                "protobuf", Schema(id=s.id, name=s.name, encoding=s.encoding, data=s.data)
-            )
+            try:
+                dec = DecoderFactory().decoder_for(
+                    "protobuf", Schema(id=s.id, name=s.name, encoding=s.encoding, data=s.data)
+                )
+            except Exception as exc:  # protobuf DecodeError, TypeError from a broken descriptor
+                raise self._err(
+                    f"channel {ch.topic}: schema {s.name} is not a valid descriptor set ({exc})"
+                ) from None
             if dec is None:
                 raise self._err(f"channel {ch.topic}: no decoder for schema {s.name}")
             self._decoders[ch.id] = dec
@@ -634,7 +643,12 @@ class McapReader:
 
     def _layout(self, ch: _ChannelRec) -> Any:
         s = self._schema_of(ch)
-        layout = fixed_layout(s.name) if s.encoding == "protobuf" and s.name in _known_schemas() else None
+        if s.encoding != "protobuf" or ch.message_encoding != "protobuf":
+            raise InputError(
+                f"{self.path}: channel {ch.topic} is encoded as {ch.message_encoding!r} with a "
+                f"{s.encoding!r} schema, not protobuf"
+            )
+        layout = fixed_layout(s.name) if s.name in _known_schemas() else None
         if layout is None:
             raise KinsError(
                 f"{self.path}: channel {ch.topic} (schema {s.name}) has no fixed layout; use read_messages"
@@ -651,7 +665,11 @@ class McapReader:
                 out.extend({n: r[n].item() for n in names} for r in recs)
             else:
                 decode = self._decoder(ch)
-                out.extend(message_to_dict(decode(p)) for p in payloads or [])
+                for p in payloads or []:
+                    try:
+                        out.append(message_to_dict(decode(p)))
+                    except Exception as exc:  # protobuf DecodeError
+                        raise self._err(f"channel {ch.topic}: a message does not decode ({exc})") from None
         return out
 
     def iter_blocks(
