@@ -490,7 +490,7 @@ class McapReader:
                 out[k] = tuple(getattr(msg, name) for name in layout.dtype.names)
             except (AttributeError, TypeError, ValueError, OverflowError) as exc:
                 raise self._err(
-                    f"channel {ch.topic}: schema {layout.schema_name} in the file differs from kins-replay's ({exc})"
+                    f"channel {ch.topic}: schema {layout.schema_name} in the file differs from ours ({exc})"
                 ) from None
         return out
 
