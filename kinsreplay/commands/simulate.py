@@ -42,3 +42,65 @@ def gyro_calibration(
         w.write_records(IMU, imu)
     typer.echo(f"wrote {output}: {len(imu)} /imu samples ({imu['time_s'][-1]:.0f} s), {len(segments)} "
                f"segments at {len(schedule.temps_c)} temperatures", err=True)
+
+
+def _simulate(scenario: str, output: Path, seed: int, duration: float | None, raw_dir: Path | None,
+              config: Path | None, perfect: bool) -> None:
+    import time
+
+    from kinsreplay.channels import GNSS
+    from kinsreplay.config import load_config
+    from kinsreplay.errors import KinsError
+    from kinsreplay.sim.recording import simulate, write_mcap
+
+    if raw_dir is not None and not raw_dir.is_dir():
+        raise KinsError(f"{raw_dir}: --raw-dir is not an existing folder")
+    start = time.perf_counter()
+    rec = simulate(scenario, load_config(config), seed=seed, duration_s=duration, perfect=perfect)
+    write_mcap(rec, output)
+    counts = ", ".join(f"{topic} {len(recs)}" for topic, recs in rec.channels.items())
+    info = rec.metadata["simulation"]
+    extra = f", {float(info['distance_m']) / 1000:.1f} km" if "distance_m" in info else ""
+    typer.echo(f"wrote {output}: {scenario}, seed {seed}, {rec.trajectory.end_s:.0f} s{extra}; {counts}",
+               err=True)
+    dropped = rec.metadata["simulation.errors"].get("gnss_epochs_dropped", "0")
+    if dropped != "0":
+        typer.echo(f"  {GNSS}: {dropped} epochs lost in natural dropouts", err=True)
+    if raw_dir is not None:
+        from kinsreplay.sim.raw_files import write_raw_files
+
+        written = write_raw_files(rec, raw_dir)
+        typer.echo(f"  raw files in {raw_dir}: {', '.join(p.name for p in written)}", err=True)
+    typer.echo(f"  {time.perf_counter() - start:.1f} s", err=True)
+
+
+_OUTPUT = typer.Option(..., "-o", "--output", help="MCAP file to write.")
+_SEED = typer.Option(0, "--seed", min=0, help="Random seed of every sensor error (same seed, same bytes).")
+_DURATION = typer.Option(None, "--duration", help="Seconds to simulate: cuts the scenario, or extends it "
+                         "(drive: more laps; flight: holding circuits). Default: the whole scenario.")
+_RAW = typer.Option(None, "--raw-dir", help="Also write imu.csv, air.csv, mag.csv, gnss.csv, ref.csv "
+                    "and the GNSS / MRK-32 NMEA logs into this existing folder.")
+_CONFIG = typer.Option(None, "--config", help="User TOML merged over the defaults "
+                       "(sections sensors and simulation).")
+_PERFECT = typer.Option(False, "--perfect", help="No sensor or reference errors (exact IMU).")
+
+
+@app.command("drive")
+def drive(output: Path = _OUTPUT, seed: int = _SEED, duration: float | None = _DURATION,
+          raw_dir: Path | None = _RAW, config: Path | None = _CONFIG, perfect: bool = _PERFECT) -> None:
+    """A road test like the paper's: Arzamas to a checkpoint and back (38 km, about 40 min)."""
+    _simulate("drive", output, seed, duration, raw_dir, config, perfect)
+
+
+@app.command("flight")
+def flight(output: Path = _OUTPUT, seed: int = _SEED, duration: float | None = _DURATION,
+           raw_dir: Path | None = _RAW, config: Path | None = _CONFIG, perfect: bool = _PERFECT) -> None:
+    """A maneuvering flight with air data: take-off, turns, roll, loop, dive, landing (about 11 min)."""
+    _simulate("flight", output, seed, duration, raw_dir, config, perfect)
+
+
+@app.command("static")
+def static(output: Path = _OUTPUT, seed: int = _SEED, duration: float | None = _DURATION,
+           raw_dir: Path | None = _RAW, config: Path | None = _CONFIG, perfect: bool = _PERFECT) -> None:
+    """A still unit on a bench (10 min by default)."""
+    _simulate("static", output, seed, duration, raw_dir, config, perfect)
