@@ -351,6 +351,9 @@ def _initialise_with(reader: Any, path: Path, topics: dict[str, Any], mode: str,
             recs = reader.read(topic, start_s=start_s, end_s=end_s)
             return compensator.process(recs) if topic == IMU else recs
 
+        def metadata(self) -> dict[str, dict[str, str]]:
+            return reader.metadata()
+
     return initialise(_Compensated(), path, topics, mode, config)
 
 

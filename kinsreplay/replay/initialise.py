@@ -4,9 +4,10 @@ Position (in this order): the first valid GNSS fix; else the reference's (or tru
 position; else ``replay.initial_lat_deg``/``initial_lon_deg``/``initial_alt_m``.
 
 Attitude: :func:`kinsreplay.nav.alignment.align_stationary` on the first
-``replay.alignment_window_s`` seconds of IMU data — level from the accelerometers, start-up
-gyro bias b0 — with the heading from the magnetometer (WMM declination) when the file has
-``/mag``; otherwise from the reference's first heading, else ``replay.initial_heading_deg``.
+``alignment.duration_s`` seconds of IMU data — level from the accelerometers, start-up gyro
+bias b0 — with the heading from the magnetometer (WMM declination at the recording's date from
+its metadata) when the file has ``/mag``; otherwise from the reference's first heading, else
+``alignment.initial_heading_deg``.
 Without any of them, ``--mode ins-gnss`` starts with heading 0 and lets the filter align the
 heading in motion from the GNSS velocity (:mod:`kinsreplay.nav.init_motion`); the other modes
 cannot start, and say so.
@@ -59,47 +60,60 @@ def reference_heading(reader: Any, topics: dict[str, Any]) -> float | None:
     return None
 
 
+def recording_date(reader: Any) -> str | None:
+    """The recording's start date (ISO 8601) from its metadata, for the WMM declination."""
+    meta = reader.metadata()
+    for name in ("recording", "simulation"):
+        when = meta.get(name, {}).get("start_utc")
+        if when:
+            return when
+    return None
+
+
 def initialise(reader: Any, path: str | Path, topics: dict[str, Any], mode: str, config: dict[str, Any]
                ) -> tuple[InitialState, list[tuple[float, str, str]]]:
     """The initial state of the run and the events that describe it."""
     from kinsreplay.nav.alignment import align_stationary
 
-    rc = config["replay"]
     t0 = topics[IMU].start_s
-    window = float(rc["alignment_window_s"])
+    window = float(config["alignment"]["duration_s"])
     imu = reader.read(IMU, start_s=t0, end_s=t0 + window)
-    if len(imu) == 0:
-        raise KinsError(f"{path}: /imu has no samples in its first {window:g} s")
+    if len(imu) < 2:
+        raise KinsError(f"{path}: /imu has fewer than 2 samples in its first {window:g} s")
     mag = reader.read(MAG, start_s=t0, end_s=t0 + window) if MAG in topics else None
     lat, lon, alt, pos_source = initial_position(reader, topics, config)
     heading: float | None = None
     heading_source = "magnetometer"
-    if mag is None or len(mag) == 0:
+    in_motion = False
+    if config["alignment"]["heading_source"] == "reference":
+        heading, heading_source = reference_heading(reader, topics), "reference"
+    elif mag is None or len(mag) == 0:
         mag = None
         heading = reference_heading(reader, topics)
         heading_source = "reference"
-        if heading is None and math.isfinite(rc["initial_heading_deg"]):
-            heading = math.radians(rc["initial_heading_deg"])
-            heading_source = "configuration"
         if heading is None:
-            if mode != "ins-gnss":
-                raise KinsError(
-                    f"{path}: --mode {mode} needs an initial heading, but the file has no /mag, no "
-                    "reference heading, and replay.initial_heading_deg is not set"
-                )
-            heading = 0.0
-            heading_source = "gnss-velocity-in-motion"
-    initial = align_stationary(imu, mag, lat, lon, alt, config, initial_heading_rad=heading)
-    if heading_source == "gnss-velocity-in-motion":
+            heading_source = "alignment.initial_heading_deg"
+            if not math.isfinite(config["alignment"]["initial_heading_deg"]):
+                if mode != "ins-gnss":
+                    raise KinsError(
+                        f"{path}: --mode {mode} needs an initial heading, but the file has no /mag and no "
+                        "reference heading, and alignment.initial_heading_deg is not set"
+                    )
+                heading, heading_source, in_motion = 0.0, "gnss-velocity-in-motion", True
+    date = recording_date(reader) if hasattr(reader, "metadata") else None
+    initial = align_stationary(imu, mag, lat, lon, alt, config, date=date, initial_heading_rad=heading)
+    if in_motion:
         initial.method = "stationary-level+gnss-velocity-in-motion"
-        initial.notes.append("heading to be aligned in motion from the GNSS velocity")
+        initial.att_std_rad = np.array([initial.att_std_rad[0], initial.att_std_rad[1], math.pi])
+        initial.notes.append("heading unknown: aligned in motion from the GNSS velocity")
     initial.notes.append(f"initial position from {pos_source}; heading from {heading_source}")
     r, p, h = _euler(initial.q_nb)
     detail = (f"method={initial.method}; position from {pos_source}; heading from {heading_source}; "
               f"roll={math.degrees(r):.3f} deg, pitch={math.degrees(p):.3f} deg, "
-              f"heading={math.degrees(h):.3f} deg; "
-              f"stationary={initial.stationary}")
-    return initial, [(float(initial.time_s), "alignment", detail)]
+              f"heading={math.degrees(h):.3f} deg; stationary={initial.stationary}")
+    events = [(float(initial.time_s), "alignment", detail)]
+    events += [(float(initial.time_s), "alignment_note", n) for n in initial.notes]
+    return initial, events
 
 
 def _euler(q: np.ndarray) -> tuple[float, float, float]:
