@@ -46,6 +46,8 @@ def parse_block(data: bytes, first_line: int, names: list[str], wanted: list[str
     if whitespace:
         data = normalise_whitespace(data)
         delimiter = " "
+    elif b"\r" in data:
+        data = data.replace(b"\r", b"")  # CRLF endings; pyarrow would also split lines at a lone CR
     n_lines = data.count(b"\n") + (0 if data.endswith(b"\n") else 1)
     bad_rows: list[int] = []
 
@@ -121,7 +123,7 @@ def _coerce(table: pa.Table, wanted: list[str]) -> tuple[dict[str, np.ndarray], 
 def _row_lines(first_line: int, n_lines: int, bad_rows: list[int], n_rows: int) -> np.ndarray:
     """1-based file line number of each parsed row (invalid rows were skipped by pyarrow)."""
     lines = np.arange(first_line, first_line + n_lines, dtype=np.int64)
-    if bad_rows and all(r > 0 for r in bad_rows):
+    if bad_rows and all(0 < r <= n_lines for r in bad_rows):
         lines = np.delete(lines, np.asarray(bad_rows, dtype=np.int64) - 1)
     if lines.size != n_rows:  # quoted newlines or unknown row numbers: best effort
         lines = np.full(n_rows, first_line, dtype=np.int64)

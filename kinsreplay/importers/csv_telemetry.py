@@ -46,14 +46,17 @@ class CsvSpec:
     convert: Callable[[dict[str, np.ndarray], np.ndarray, str], np.ndarray]
 
 
-def _body(cols: dict[str, np.ndarray], names: tuple[str, str, str], scale: float, axes: str) -> np.ndarray:
-    """(N, 3) body vectors from three columns, scaled, mapped to FRD."""
-    v = np.column_stack([cols[n] for n in names]) * scale
+def _body(cols: dict[str, np.ndarray], names: tuple[str, str, str], scale: float,
+          axes: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Three body-axis columns, scaled, as FRD x, y, z."""
+    x, y, z = (cols[n] * scale for n in names)
     if axes == "gost":
         from kinsreplay.nav.attitude import GOST_BODY_TO_FRD
 
-        v = v @ np.asarray(GOST_BODY_TO_FRD, dtype=np.float64).T
-    return v
+        m = np.asarray(GOST_BODY_TO_FRD, dtype=np.float64)
+        v = np.column_stack([x, y, z]) @ m.T
+        return v[:, 0], v[:, 1], v[:, 2]
+    return x, y, z
 
 
 def _opt(cols: dict[str, np.ndarray], name: str, n: int) -> np.ndarray:
@@ -62,13 +65,13 @@ def _opt(cols: dict[str, np.ndarray], name: str, n: int) -> np.ndarray:
 
 def _imu(cols: dict[str, np.ndarray], dt: np.ndarray, axes: str) -> np.ndarray:
     n = dt.size
-    out = channels.empty_records(channels.IMU, n)
+    out = np.empty(n, dtype=channels.channel_dtype(channels.IMU))  # every field is set below
     out["time_s"] = cols["time_s"]
     out["dt_s"] = dt
-    g = _body(cols, ("gyro_x_dps", "gyro_y_dps", "gyro_z_dps"), DEG, axes)
-    a = _body(cols, ("acc_x_mps2", "acc_y_mps2", "acc_z_mps2"), 1.0, axes)
-    out["gyro_x"], out["gyro_y"], out["gyro_z"] = g.T
-    out["acc_x"], out["acc_y"], out["acc_z"] = a.T
+    out["gyro_x"], out["gyro_y"], out["gyro_z"] = _body(cols, ("gyro_x_dps", "gyro_y_dps", "gyro_z_dps"),
+                                                        DEG, axes)
+    out["acc_x"], out["acc_y"], out["acc_z"] = _body(cols, ("acc_x_mps2", "acc_y_mps2", "acc_z_mps2"),
+                                                     1.0, axes)
     # resonator frequencies belong to the physical gyros, not to axes: x, y, z follow the body columns
     freq = np.column_stack([_opt(cols, f"gyro_freq_{c}_hz", n) for c in "xyz"])
     if axes == "gost":
@@ -112,8 +115,8 @@ def _air(cols: dict[str, np.ndarray], dt: np.ndarray, axes: str) -> np.ndarray:
 def _mag(cols: dict[str, np.ndarray], dt: np.ndarray, axes: str) -> np.ndarray:
     out = channels.empty_records(channels.MAG, dt.size)
     out["time_s"] = cols["time_s"]
-    m = _body(cols, ("mag_x_ut", "mag_y_ut", "mag_z_ut"), MICROTESLA, axes)
-    out["mag_x_t"], out["mag_y_t"], out["mag_z_t"] = m.T
+    out["mag_x_t"], out["mag_y_t"], out["mag_z_t"] = _body(cols, ("mag_x_ut", "mag_y_ut", "mag_z_ut"),
+                                                           MICROTESLA, axes)
     return out
 
 

@@ -1,0 +1,107 @@
+"""CSV import throughput and memory: ``python -m benchmarks.import_bench [--rows N] [--gb G]``.
+
+Data: a synthetic imu.csv (200 Hz time column, six normally distributed rate/force columns
+printed with 9 significant digits, a temperature column) written to a temporary folder.
+Figures:
+
+- parse + convert: rows/s of :func:`kinsreplay.importers.csv_telemetry.read_csv` alone
+  (pyarrow CSV blocks, single-threaded, vectorised unit conversion);
+- full import: rows/s of ``kins-replay import csv --imu`` into an MCAP file (parse, convert,
+  write zstd-compressed protobuf records through the store);
+- with ``--gb G``: a G-gigabyte CSV is generated and imported, and the peak resident memory
+  of the process is printed (bounded: the file is streamed in 8 MiB blocks).
+
+Target (issue 8): >= 500,000 IMU rows/s on one core.
+"""
+
+from __future__ import annotations
+
+import argparse
+import resource
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+HEADER = "time_s,gyro_x_dps,gyro_y_dps,gyro_z_dps,acc_x_mps2,acc_y_mps2,acc_z_mps2,temp_c\n"
+
+
+def write_imu_csv(path: Path, rows: int, seed: int = 0, piece: int = 200_000) -> int:
+    """Write ``rows`` synthetic IMU rows to ``path`` in pieces; returns the file size in bytes."""
+    rng = np.random.default_rng(seed)
+    with path.open("w") as f:
+        f.write(HEADER)
+        for start in range(0, rows, piece):
+            n = min(piece, rows - start)
+            t = (start + np.arange(n)) * 0.005
+            vals = rng.normal(size=(n, 6))
+            block = np.column_stack([t, vals, np.full(n, 21.5)])
+            np.savetxt(f, block, fmt=["%.3f"] + ["%.9g"] * 6 + ["%.2f"], delimiter=",")
+    return path.stat().st_size
+
+
+def bench_parse(path: Path) -> tuple[int, float]:
+    from kinsreplay.importers.csv_telemetry import read_csv
+    from kinsreplay.importers.report import SourceReport
+
+    rep = SourceReport(str(path))
+    t0 = time.perf_counter()
+    n = sum(r.size for r in read_csv(path, "imu", rep))
+    return n, time.perf_counter() - t0
+
+
+def bench_import(path: Path, out: Path) -> tuple[int, float]:
+    from typer.testing import CliRunner
+
+    from kinsreplay.cli import app
+
+    t0 = time.perf_counter()
+    res = CliRunner().invoke(app, ["import", "csv", "--imu", str(path), "-o", str(out)])
+    wall = time.perf_counter() - t0
+    if res.exit_code != 0:
+        raise SystemExit(f"import failed: {res.output} {res.exception}")
+    from kinsreplay.store import McapReader
+
+    with McapReader(out) as r:
+        n = r.topics()["/imu"].count
+    return n, wall
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--rows", type=int, default=1_000_000, help="rows of the throughput file")
+    ap.add_argument("--gb", type=float, default=0.0, help="also import a synthetic CSV of this many GB")
+    args = ap.parse_args()
+    with tempfile.TemporaryDirectory() as tmp:
+        d = Path(tmp)
+        csv = d / "imu.csv"
+        size = write_imu_csv(csv, args.rows)
+        print(
+            f"data: synthetic imu.csv, {args.rows} rows, {size / 1e6:.1f} MB ({size / args.rows:.0f} B/row)"
+        )
+        bench_parse(csv)  # warm the page cache and imports
+        n, wall = bench_parse(csv)
+        print(f"parse + convert: {n} rows in {wall:.3f} s = {n / wall:,.0f} rows/s (target >= 500,000)")
+        n, wall = bench_import(csv, d / "imu.mcap")
+        print(
+            f"full import to MCAP: {n} rows in {wall:.3f} s = {n / wall:,.0f} rows/s, "
+            f"output {(d / 'imu.mcap').stat().st_size / 1e6:.1f} MB"
+        )
+        if args.gb > 0:
+            rows = int(args.gb * 1e9 / (size / args.rows))
+            big = d / "big.csv"
+            csv.unlink()
+            size = write_imu_csv(big, rows, seed=1)
+            before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+            n, wall = bench_import(big, d / "big.mcap")
+            peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+            print(
+                f"large file: {size / 1e9:.2f} GB, {n} rows imported in {wall:.1f} s "
+                f"= {n / wall:,.0f} rows/s; "
+                f"peak RSS {peak:.0f} MiB (before the import {before:.0f} MiB)"
+            )
+
+
+if __name__ == "__main__":
+    main()
