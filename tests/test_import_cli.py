@@ -174,6 +174,12 @@ def test_ulog_gins_ros2_through_the_cli(tmp_path):
         assert r.read(channels.GNSS)["time_s"][0] == pytest.approx(0.1)
         assert r.read(channels.IMU)["gyro_x"][0] == pytest.approx(0.2)
         assert r.metadata()["import /gnss,/imu"]["option.time_origin_gps_sow"] == "100.0"
+    truth = tmp_path / "truth.nav"
+    truth.write_text("2107 100.5 30.5 114.4 20.0 0 0 0 0 0 90\n")
+    res = _run("gins", "--truth", truth, "--into", tmp_path / "g.mcap")
+    assert res.exit_code == 0, res.output
+    with McapReader(tmp_path / "g.mcap") as r:  # the earlier import's time origin is reused
+        assert r.read(channels.REFERENCE)["time_s"][0] == pytest.approx(0.5)
     from test_import_ros2 import write_bag
 
     bag = tmp_path / "bag.mcap"

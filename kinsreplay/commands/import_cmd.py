@@ -253,6 +253,8 @@ def gins_command(
     files = {k: p for k, p in (("imu", imu), ("gnss", gnss), ("truth", truth)) if p is not None}
     if not files:
         raise KinsError("import gins: give at least one of --imu, --gnss, --truth")
+    if time_origin is None and imu is None and into is not None:
+        time_origin = _earlier_gins_origin(into)
     if time_origin is None:
         if imu is None:
             raise KinsError("import gins: without --imu, give --time-origin (GPS seconds of week of time 0)")
@@ -279,6 +281,17 @@ def gins_command(
         extra,
     )
     _finish(report, as_json)
+
+
+def _earlier_gins_origin(into: Path) -> float | None:
+    """The time origin an earlier ``import gins`` recorded in ``into`` (None if there is none)."""
+    from kinsreplay.store import McapReader
+
+    with McapReader(into) as r:
+        for name, values in sorted(r.metadata().items()):
+            if name.startswith("import ") and values.get("format") == "gins":
+                return float(values["option.time_origin_gps_sow"])
+    return None
 
 
 @app.command("ros2")
