@@ -6,7 +6,8 @@ position; else ``replay.initial_lat_deg``/``initial_lon_deg``/``initial_alt_m``.
 Attitude: :func:`kinsreplay.nav.alignment.align_stationary` on the first
 ``alignment.duration_s`` seconds of IMU data — level from the accelerometers, start-up gyro
 bias b0 — with the heading from the magnetometer (WMM declination at the recording's date from
-its metadata) when the file has ``/mag``; otherwise from the reference's first heading, else
+its metadata, else at ``replay.default_date``, never "today", so that a replay is reproducible)
+when the file has ``/mag``; otherwise from the reference's first heading, else
 ``alignment.initial_heading_deg``.
 Without any of them, ``--mode ins-gnss`` starts with heading 0 and lets the filter align the
 heading in motion from the GNSS velocity (:mod:`kinsreplay.nav.init_motion`); the other modes
@@ -101,6 +102,7 @@ def initialise(reader: Any, path: str | Path, topics: dict[str, Any], mode: str,
                     )
                 heading, heading_source, in_motion = 0.0, "gnss-velocity-in-motion", True
     date = recording_date(reader) if hasattr(reader, "metadata") else None
+    date = date or config["replay"]["default_date"]
     initial = align_stationary(imu, mag, lat, lon, alt, config, date=date, initial_heading_rad=heading)
     if in_motion:
         initial.method = "stationary-level+gnss-velocity-in-motion"
