@@ -39,7 +39,7 @@ class CalibrationSchedule:
     temps_c: list[float] = field(default_factory=lambda: [-55.0, -40.0, -25.0, -10.0, 5.0, 20.0,
                                                            35.0, 50.0, 60.0])
     rates_dps: list[float] = field(default_factory=lambda: [5.0, 20.0, 60.0, 150.0, 300.0])
-    static_s: float = 40.0
+    static_s: float = 100.0
     rate_s: float = 8.0
     transition_s: float = 60.0
     lat_deg: float = 56.0
