@@ -13,7 +13,8 @@ app = typer.Typer(help="Simulate recordings: drives, flights, gyro calibration s
 @app.command("gyro-calibration")
 def gyro_calibration(
     output: Path = typer.Option(..., "-o", "--output", help="MCAP file to write."),
-    seed: int = typer.Option(1, "--seed", help="Random seed (the gyro unit and its noise)."),
+    seed: int = typer.Option(1, "--seed", help="Random seed (the gyro unit and its noise); the same seed "
+                             "as `simulate drive/flight` gives the same gyro unit."),
     config: Path | None = typer.Option(None, "--config", help="User TOML merged over the defaults "
                                        "(sensors.gyro: the gyro error model)."),
     quick: bool = typer.Option(False, "--quick", help="A short session: 3 temperatures, 2 rates."),
@@ -35,7 +36,9 @@ def gyro_calibration(
     cfg = load_config(config)
     gyro_cfg = cfg["sensors"]["gyro"]
     schedule = CalibrationSchedule.quick() if quick else CalibrationSchedule()
-    model = WaveGyroModel(gyro_cfg, np.random.default_rng(seed))
+    # The gyro unit is drawn from the first child of SeedSequence(seed), the stream the drive and
+    # flight simulator gives its gyros: `simulate drive --seed N` flies the unit calibrated here.
+    model = WaveGyroModel(gyro_cfg, np.random.default_rng(np.random.SeedSequence(seed).spawn(1)[0]))
     imu, segments = simulate_gyro_calibration(model, schedule, gyro_cfg["rate_hz"])
     with McapWriter(output, metadata={METADATA_NAME: session_metadata(segments, schedule, seed,
                                                                       gyro_cfg["rate_hz"])}) as w:
