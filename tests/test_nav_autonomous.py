@@ -32,7 +32,7 @@ def _initial(q: np.ndarray, v: np.ndarray | None = None, lat: float = LAT, lon: 
 def _tilt_deg(sol: np.ndarray, q_true: np.ndarray) -> np.ndarray:
     """Angle between the computed and the true down axes, deg."""
     q = att.euler_to_quat_array(sol["roll_rad"], sol["pitch_rad"], sol["heading_rad"])
-    d = att.quat_to_dcm_array(q)[:, 2, :]                 # computed: third row of C_nb = body axes' down components
+    d = att.quat_to_dcm_array(q)[:, 2, :]     # third row of C_nb: the body axes' down components
     d_true = att.quat_to_dcm(q_true)[2, :]
     return np.degrees(np.arccos(np.clip(d @ d_true, -1.0, 1.0)))
 
