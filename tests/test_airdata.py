@@ -206,3 +206,11 @@ def test_vertical_filter_gap_restart_and_invalid_hold() -> None:
     f = VerticalSpeedFilter(0.8)
     _, v, _ = f.process(np.array([0.0, 1.0]), np.array([np.nan, 5.0]), np.array([True, False]))
     assert np.isnan(v).all()
+
+
+def test_out_of_table_pressure_flagged() -> None:
+    cfg = load_config(overrides={"airdata": {"static_min_pa": 10.0}})
+    comp = ad.AirDataComputer(cfg, qfe_pa=101325.0)
+    out = comp.process(_air(np.array([0.0, 1.0]), np.array([50.0, 1000.0]), np.array([60.0, 1100.0])))
+    assert out["flags"][0] & ad.FLAG_CLAMPED and not out["flags"][1] & ad.FLAG_CLAMPED
+    assert out["h_abs_m"][0] > atm.H_MAX_M

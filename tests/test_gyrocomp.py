@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import re
+import tomllib
 from pathlib import Path
 
 import numpy as np
@@ -20,6 +21,7 @@ from kinsreplay.nav.gyrocomp import (
     GyroCalibration,
     GyroCompensator,
     load_gyro_calibration,
+    parse_gyro_calibration,
 )
 
 FC = np.array([4990.0, 5000.0, 5010.0])
@@ -229,3 +231,27 @@ def test_bad_calibration_files_refused(tmp_path: Path, edit, message: str) -> No
 def test_missing_file() -> None:
     with pytest.raises(InputError, match="not found"):
         load_gyro_calibration("/nonexistent/cal.toml")
+
+
+@given(st.integers(min_value=1, max_value=5), st.integers(min_value=1, max_value=4),
+       st.integers(0, 2**32 - 1))
+def test_toml_round_trip_random_tables(kf: int, kr: int, seed: int) -> None:
+    rng = np.random.default_rng(seed)
+    axes = []
+    for _ in range(3):
+        fc = np.sort(rng.uniform(4900.0, 5100.0, kf)) + np.arange(kf) * 1e-3
+        rc = np.sort(rng.uniform(0.0, 7.0, kr)) + np.arange(kr) * 1e-6
+        axes.append(AxisCalibration(fc, rng.normal(0, 5e-4, kf), rc, rng.uniform(0.99, 1.01, (kf, kr)),
+                                    rng.uniform(0.99, 1.01, (kf, kr))))
+    cal = GyroCalibration(axes, {"seed": str(seed)})
+    back = parse_gyro_calibration(tomllib.loads(cal.to_toml()), "memory")
+    for a, b in zip(cal.axes, back.axes, strict=True):
+        np.testing.assert_allclose(b.freq_hz, a.freq_hz, rtol=1e-15)
+        np.testing.assert_allclose(b.bias_rps, a.bias_rps, rtol=1e-14)
+        np.testing.assert_allclose(b.rate_rps, a.rate_rps, rtol=1e-14)
+        np.testing.assert_array_equal(b.scale_pos, a.scale_pos)
+        np.testing.assert_array_equal(b.scale_neg, a.scale_neg)
+    # and the compensator runs on any valid table shape (1-point grids included)
+    comp = GyroCompensator(back)
+    out = comp.process(_imu(rng.normal(0, 0.5, (20, 3)), rng.uniform(4850.0, 5150.0, (20, 3))))
+    assert np.all(np.isfinite(np.column_stack([out[f"gyro_{a}"] for a in "xyz"])))

@@ -28,7 +28,8 @@ above total_max_pa or below Ps - qc_tolerance_pa, temperature outside [temp_min_
 temp_max_k] make the sample invalid: flags bit 0, every output NaN, counted by reason.
 
 Output flags (``kins.AirDataSolution.flags``): bit 0 invalid input, bit 1 supersonic, bit 2
-clamped/out of table (unused here: the sanity limits lie inside the table), bit 3 TAS from the
+out of table (Ps beyond the -2 km .. 51 km atmosphere, reachable only with sanity limits
+configured wider than that; the end layer is continued), bit 3 TAS from the
 standard-atmosphere temperature (none measured), bit 4 no total pressure (airspeeds NaN).
 """
 
@@ -221,6 +222,7 @@ class AirDataComputer:
         flags = np.zeros(n, dtype=np.uint32)
         flags[invalid] |= FLAG_INVALID
         flags[supersonic & ok] |= FLAG_SUPERSONIC
+        flags[ok & ((ps < atm.P_MIN_PA) | (ps > atm.P_MAX_PA))] |= FLAG_CLAMPED
         flags[ok & has_pt & ~t_meas] |= FLAG_STD_TEMPERATURE
         flags[ok & ~has_pt] |= FLAG_NO_TOTAL
 
