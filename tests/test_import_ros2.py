@@ -6,6 +6,8 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 from kinsreplay import channels
 from kinsreplay.errors import InputError
@@ -131,3 +133,30 @@ def test_topic_choice_errors(tmp_path):
     junk.write_bytes(b"\x89MCAP0\r\n" + b"\x00" * 40)
     with pytest.raises(InputError, match="junk.mcap"):
         plan_ros2(junk, Ros2Topics())
+
+
+@pytest.fixture(scope="module")
+def bag_bytes(tmp_path_factory):
+    p = tmp_path_factory.mktemp("bag") / "bag.mcap"
+    write_bag(p, n_imu=60)
+    return p.read_bytes()
+
+
+@settings(suppress_health_check=[HealthCheck.function_scoped_fixture], max_examples=25, deadline=None)
+@given(data=st.data())
+def test_corrupted_bag_gives_records_or_input_error(tmp_path, bag_bytes, data):
+    cut = data.draw(st.integers(min_value=0, max_value=len(bag_bytes)))
+    flips = data.draw(st.lists(st.tuples(st.integers(0, len(bag_bytes) - 1), st.integers(1, 255)),
+                               max_size=4))
+    raw = bytearray(bag_bytes[:cut])
+    for pos, x in flips:
+        if pos < len(raw):
+            raw[pos] ^= x
+    p = tmp_path / "bad.mcap"
+    p.write_bytes(bytes(raw))
+    try:
+        ch, rep, _ = _read(p, Ros2Topics(pressure="/static", total_pressure="/pitot"))
+    except InputError:
+        return
+    for recs in ch.values():
+        assert (np.diff(recs["time_s"]) > 0).all() and (recs["time_s"] >= 0).all()

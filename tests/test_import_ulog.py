@@ -6,6 +6,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 from kinsreplay import channels
 from kinsreplay.errors import InputError
@@ -111,3 +113,22 @@ def test_not_a_ulog(tmp_path):
         load_ulog(p, SourceReport(str(p)))
     with pytest.raises(InputError, match="no such file"):
         load_ulog(tmp_path / "none.ulg", SourceReport("none"))
+
+
+@settings(suppress_health_check=[HealthCheck.function_scoped_fixture], max_examples=12, deadline=None)
+@given(cut=st.integers(min_value=0, max_value=SMALL.stat().st_size),
+       flips=st.lists(st.tuples(st.integers(min_value=0, max_value=SMALL.stat().st_size - 1),
+                                st.integers(min_value=1, max_value=255)), max_size=6))
+def test_corrupted_ulog_gives_records_or_input_error(tmp_path, cut, flips):
+    data = bytearray(SMALL.read_bytes()[:cut])
+    for pos, x in flips:
+        if pos < len(data):
+            data[pos] ^= x
+    p = tmp_path / "bad.ulg"
+    p.write_bytes(bytes(data))
+    try:
+        out = load_ulog(p, SourceReport(str(p), unit="messages"))
+    except InputError:
+        return
+    for recs in out.channels.values():
+        assert (np.diff(recs["time_s"]) > 0).all() and (recs["time_s"] >= 0).all()

@@ -108,6 +108,26 @@ def load_ulog(path: str | os.PathLike[str], report: SourceReport) -> UlogData:
         t = d[key] if key else _time_key(d)
         return (t.astype(np.int64) - origin) * 1e-6
 
+    try:
+        gnss_name = _convert_all(path, data, out, sec, report, counter)
+    except KeyError as exc:
+        raise InputError(f"{path}: a topic lacks the field {exc} this importer needs "
+                         "(unsupported PX4 message version)") from None
+    for topic in out.channels:
+        report.notes[f"{topic} from"] = counter.sources.get(topic, "")
+    report.notes["time origin"] = f"{origin} us (ULog timestamp of recording time 0)"
+    out.metadata["ulog"] = {"time_origin_us": str(origin), "file": path.name,
+                            "gnss_topic": gnss_name or "",
+                            **{f"info.{k}": str(v) for k, v in sorted(log.msg_info_dict.items())
+                               if k in ("sys_name", "ver_hw", "ver_sw", "sys_uuid")}}
+    out.channels = {k: v for k, v in out.channels.items() if v.size}
+    return out
+
+
+def _convert_all(path: Path, data: dict[str, dict[str, np.ndarray]], out: UlogData, sec: Any,
+                 report: SourceReport, counter: _MessageCounter) -> str | None:
+    """Every channel of the log into ``out`` (KeyError when a topic lacks a field); returns the
+    GNSS topic used."""
     gnss_name = "vehicle_gps_position" if "vehicle_gps_position" in data else (
         "sensor_gps" if "sensor_gps" in data else None)
     if "sensor_combined" in data:
@@ -139,15 +159,7 @@ def load_ulog(path: str | os.PathLike[str], report: SourceReport) -> UlogData:
         out.metadata["reference"] = {"kind": "onboard-estimate",
                                      "source": f"PX4 onboard estimator ({source}) in {path.name}",
                                      "independent": "false"}
-    for topic in out.channels:
-        report.notes[f"{topic} from"] = counter.sources.get(topic, "")
-    report.notes["time origin"] = f"{origin} us (ULog timestamp of recording time 0)"
-    out.metadata["ulog"] = {"time_origin_us": str(origin), "file": path.name,
-                            "gnss_topic": gnss_name or "",
-                            **{f"info.{k}": str(v) for k, v in sorted(log.msg_info_dict.items())
-                               if k in ("sys_name", "ver_hw", "ver_sw", "sys_uuid")}}
-    out.channels = {k: v for k, v in out.channels.items() if v.size}
-    return out
+    return gnss_name
 
 
 class _MessageCounter:
