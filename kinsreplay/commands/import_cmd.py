@@ -53,7 +53,7 @@ def _write(
     from kinsreplay.importers.sink import import_metadata, open_recording
 
     topics, stream = plan
-    with open_recording(output, into, topics, replace=replace) as w:
+    with open_recording(output, into, topics, replace=replace, drop_metadata=list(extra_metadata or {})) as w:
         for topic, recs, src in stream:
             if recs.size:
                 w.write_records(topic, recs)
@@ -112,6 +112,7 @@ def csv_command(
                 yield SPECS[kind].topic, recs, src
 
     topics = [SPECS[k].topic for k in files]
+    extra = {"reference": {"kind": "independent", "source": f"CSV {reference.name}"}} if reference else None
     _write(
         "csv",
         output,
@@ -121,6 +122,7 @@ def csv_command(
         (topics, stream()),
         [str(p) for p in files.values()],
         {"axes": axes},
+        extra,
     )
     _finish(report, as_json)
 

@@ -22,12 +22,15 @@ if TYPE_CHECKING:
 
 @contextlib.contextmanager
 def open_recording(output: str | os.PathLike[str] | None, into: str | os.PathLike[str] | None,
-                   topics: Iterable[str], replace: bool = False) -> Iterator[McapWriter]:
+                   topics: Iterable[str], replace: bool = False,
+                   drop_metadata: Iterable[str] = ()) -> Iterator[McapWriter]:
     """A writer for ``output`` (new file) or ``into`` (existing recording, extended in place).
 
     With both, the existing recording ``into`` plus the new channels go to ``output``.
     ``topics`` are the channels the caller will write; a clash with an existing channel is a
-    KinsError unless ``replace``.  Metadata records of the existing file are kept.
+    KinsError unless ``replace``.  Metadata records of the existing file are kept, except
+    those of earlier imports of the channels now written and those named in ``drop_metadata``
+    (records the caller writes anew, e.g. ``reference``).
     """
     from kinsreplay.store import McapReader, McapWriter
 
@@ -45,8 +48,9 @@ def open_recording(output: str | os.PathLike[str] | None, into: str | os.PathLik
         if clash and not replace:
             raise KinsError(f"{into}: already has channel(s) {', '.join(clash)}; "
                             "use --replace to overwrite them")
+        dropped = set(drop_metadata)
         metadata = {name: values for name, values in reader.metadata().items()
-                    if not _superseded(name, new_topics)}
+                    if not _superseded(name, new_topics) and name not in dropped}
         with McapWriter(target, metadata=metadata) as w:
             w.copy_channels(reader, sorted(t for t in existing if t not in new_topics))
             yield w
