@@ -587,6 +587,7 @@ class McapReader:
                 end_s=last[cid] / 1e9 if cid in last else float("nan"),
             )
         self._info = info
+        self._ns_range = {cid: (first[cid], last[cid]) for cid in first}
         return info
 
     def _message_index(self, c: _Chunk) -> dict[int, np.ndarray] | None:
@@ -689,12 +690,12 @@ class McapReader:
             raise InputError(f"{self.path}: no channel {', '.join(missing)}; the file has {', '.join(have)}")
         chans = {t: self._channel_for(t) for t in topics}
         layouts = {t: self._layout(ch) for t, ch in chans.items()}
-        info = self.topics()
-        starts = [info[t].start_s for t in topics if info[t].count]
-        if not starts:
+        self.topics()
+        ranges = [self._ns_range[ch.id] for ch in chans.values() if ch.id in self._ns_range]
+        if not ranges:
             return
-        first_ns = min(int(round(info[t].start_s * 1e9)) for t in topics if info[t].count)
-        last_ns = max(int(round(info[t].end_s * 1e9)) for t in topics if info[t].count)
+        first_ns = min(r[0] for r in ranges)
+        last_ns = max(r[1] for r in ranges)
         block_ns = max(1, int(round(block_s * 1e9)))
         wanted = {ch.id: t for t, ch in chans.items()}
         order = sorted(
