@@ -3,7 +3,9 @@
 Data: a synthetic 200 Hz drive (10 m/s circles of 30 s period with a gentle pitch and vertical
 oscillation at 55.7 deg N), perfect increments from ``increments_from_trajectory``.  Measures
 one-core throughput of ``integrate`` (target >= 1,000,000 samples/s) and of the inverse, after
-a warm-up call (numba compile excluded), best of three runs; then the round-trip accuracy.
+a warm-up call (numba compile excluded), best of three runs; then the round-trip accuracy; and
+the autonomous mode's ``step_block`` (mechanization + relay + magnetic heading at 50 Hz,
+including building the ``/nav/solution`` records) on the same data in 10 s blocks.
 """
 
 from __future__ import annotations
@@ -65,6 +67,45 @@ def main() -> None:
               f"height {np.abs(states[:k, 9] - h[1:k + 1]).max():.1e} m"
               + ("  (rounding amplified by the unstable free-inertial vertical channel)"
                  if seconds > 600 else ""))
+    _autonomous(traj)
+
+
+def _autonomous(traj) -> None:
+    from kinsreplay.channels import empty_records
+    from kinsreplay.config import load_config
+    from kinsreplay.nav.autonomous import AutonomousMode
+    from kinsreplay.nav.interfaces import InitialState
+
+    t, q, v, lat, lon, h = traj
+    dth, dv = sd.increments_from_trajectory(*traj)
+    n = dth.shape[0]
+    imu = empty_records("/imu", n)
+    imu["time_s"] = t[1:]
+    imu["dt_s"] = np.diff(t)
+    for i, axis in enumerate("xyz"):
+        imu["gyro_" + axis] = dth[:, i] / imu["dt_s"]
+        imu["acc_" + axis] = dv[:, i] / imu["dt_s"]
+    mag = empty_records("/mag", n // 4)
+    mag["time_s"] = t[4::4][: n // 4]
+    field = np.array([17e-6, 2e-6, 50e-6])
+    m = np.einsum("nji,j->ni", att.quat_to_dcm_array(q[4::4][: n // 4]), field)
+    mag["mag_x_t"], mag["mag_y_t"], mag["mag_z_t"] = m[:, 0], m[:, 1], m[:, 2]
+    cfg = load_config(overrides={"alignment": {"declination_deg": 0.0}})
+    init = InitialState(float(t[0]), float(lat[0]), float(lon[0]), float(h[0]), v[0], q[0], np.zeros(3),
+                        "bench")
+    AutonomousMode(cfg, init).step_block(imu[:100], {"/mag": mag[:25]})          # compile / load cache
+
+    def run() -> None:
+        mode = AutonomousMode(cfg, init)
+        mt = mag["time_s"]
+        for k0 in range(0, n, 2000):
+            blk = imu[k0:k0 + 2000]
+            sel = (mt > blk["time_s"][0] - 0.005) & (mt <= blk["time_s"][-1])
+            mode.step_block(blk, {"/mag": mag[sel]})
+
+    wall = _best_of(run, repeats=2)
+    print(f"autonomous mode step_block: {n / wall:,.0f} samples/s  ({wall:.3f} s, 10 s blocks, "
+          "/mag at 50 Hz)")
 
 if __name__ == "__main__":
     main()
