@@ -13,6 +13,12 @@ factor 1 plus 0.2 K noise.  Errors: IAS against the true IAS (only where IAS > 3
 airspeed indicator is not used below that), vertical speed against d/dt of the geometric
 height, airborne only.  2 sigma is reported as 2 x RMS (bias included) and as the 95.45th
 percentile of |error|.  Paper: IAS <= 3.5 km/h, vertical speed <= 0.4 m/s (2 sigma).
+
+Second part: the simulator's maneuvering flight (``kinsreplay.sim.recording.simulate("flight")``:
+take-off, turns, roll, a loop with up to 4 g, dive, landing; its own transducer errors, wind,
+the day's atmosphere), errors where IAS > 30 m/s.  Rows "+INS" / "INS-aided" feed the loop
+with a vertical acceleration (the truth plus a 1 mg bias and 0.05 m/s^2 white noise, standing
+in for the inertial solution), the baro-inertial complementary form of ``nav/vertical.py``.
 """
 
 from __future__ import annotations
@@ -27,6 +33,9 @@ from kinsreplay.channels import AIR, empty_records
 from kinsreplay.config import load_config
 from kinsreplay.nav import airdata as ad
 from kinsreplay.nav import atmosphere as atm
+
+INS_ACC_BIAS = 0.01     #: vertical-acceleration bias of the inertial aiding, m/s^2 (1 mg)
+INS_ACC_NOISE = 0.05    #: its white noise per air sample, m/s^2
 
 
 def smooth_steps(t: np.ndarray, knots: list[tuple[float, float]], ramp_s: float) -> np.ndarray:
@@ -110,11 +119,15 @@ def main() -> None:
         maneuver |= (prof["t"] >= t0) & (prof["t"] < t0 + 20.0)
     print(f"  {'vz filter':<28} {'IAS 2sig km/h':>14} {'vz 2xRMS':>9} {'vz p95.45':>9} {'vz max':>7} "
           f"{'steady p95':>10} {'lag':>8} {'noise@3km':>9} {'wall ms':>8}")
-    for order, omega in ((2, 0.8), (2, 1.5), (3, 1.0), (3, 1.5), (3, 2.0), (3, 2.5)):
+    acc_true = np.gradient(prof["vz"], prof["t"])
+    ins_acc = acc_true + INS_ACC_BIAS + INS_ACC_NOISE * rng.standard_normal(len(acc_true))
+    for order, omega, aided in ((2, 0.8, False), (2, 1.5, False), (3, 1.0, False), (3, 1.5, False),
+                                (3, 2.0, False), (3, 2.5, False), (3, 0.5, True)):
         c = load_config(overrides={"airdata": {"vz_filter_order": order, "vz_bandwidth_rad_s": omega}})
         comp = ad.AirDataComputer(c)
         t0 = time.perf_counter()
-        blocks = [comp.process(air[s]) for s in np.array_split(np.arange(len(air)), 20)]
+        blocks = [comp.process(air[s], ins_acc[s] if aided else None)
+                  for s in np.array_split(np.arange(len(air)), 20)]
         wall = (time.perf_counter() - t0) * 1e3
         out = np.concatenate(blocks)
         fast = airborne & (ias_true > 30.0)
@@ -125,13 +138,51 @@ def main() -> None:
         f = comp.vz_filter
         sigma_h = sensors["static_noise_pa"] / (float(atm.density(3000.0)) * atm.G0)
         lag_unit = "s" if order == 2 else "s^2"
-        label = f"order {order}, omega {omega} rad/s"
+        label = f"order {order}, omega {omega} rad/s" + (" +INS" if aided else "")
         print(f"  {label:<28} {ias_2s * 3.6:>14.3f} {vz_2s:>9.3f} {vz_p:>9.3f} {vz_max:>7.2f} "
               f"{vz_steady:>10.3f} "
               f"{f.lag_s():>5.2f} {lag_unit:<3}{f.noise_std(sigma_h, 1 / fs):>8.3f} {wall:>8.1f}")
+    simulator_flight(args.seed)
     print("  targets: IAS 2 sigma <= 1.75 km/h (paper 3.5), vertical speed 2 sigma <= 0.2 m/s (paper 0.4)")
+    print(f"  +INS / INS-aided: the inertial vertical acceleration as loop input (bias {INS_ACC_BIAS} m/s^2, "
+          f"noise {INS_ACC_NOISE} m/s^2 per sample)")
     print("  lag: speed error per m/s^2 of vertical acceleration (order 2) or per m/s^3 of jerk (order 3); "
           "'steady p95' excludes the 20 s after each change of vertical speed")
+
+
+def simulator_flight(seed: int) -> None:
+    """The same figures on the simulator's maneuvering flight (``kins-replay simulate flight``)."""
+    from kinsreplay.channels import AIR as AIR_TOPIC
+    from kinsreplay.sim.pressure import true_air
+    from kinsreplay.sim.recording import PITOT, simulate
+
+    cfg = load_config()
+    rec = simulate("flight", cfg, seed=seed)
+    air = rec.channels[AIR_TOPIC]
+    truth = rec.trajectory.states(air["time_s"])
+    ps, pt, _ = true_air(truth, cfg, PITOT["flight"])
+    ias_true = ad.indicated_airspeed(pt - ps)
+    vz_true = -truth.v_ned[:, 2]
+    fast = ias_true > 30.0
+    acc = np.gradient(vz_true, air["time_s"])
+    print(f"  simulator flight (kinsreplay.sim, seed {seed}): {len(air)} samples, "
+          f"{air['time_s'][-1] / 60:.1f} min, vertical acceleration up to {np.max(np.abs(acc)):.1f} m/s^2, "
+          f"IAS up to {np.max(ias_true):.0f} m/s")
+    rng = np.random.default_rng(seed + 100)
+    ins_acc = acc + INS_ACC_BIAS + INS_ACC_NOISE * rng.standard_normal(len(acc))
+    for order, omega, aided in ((3, 1.5, False), (3, 2.0, False), (2, 1.5, False), (3, 0.5, True)):
+        c = load_config(overrides={"airdata": {"vz_filter_order": order, "vz_bandwidth_rad_s": omega}})
+        comp = ad.AirDataComputer(c)
+        out = np.concatenate([comp.process(air[s], ins_acc[s] if aided else None)
+                              for s in np.array_split(np.arange(len(air)), 10)])
+        ias_2s, _, _ = two_sigma(out["ias_mps"][fast] - ias_true[fast])
+        err = out["vz_mps"][fast] - vz_true[fast]
+        vz_2s, vz_p, vz_max = two_sigma(err)
+        calm = fast & (np.abs(acc) < 0.5)
+        _, vz_calm, _ = two_sigma(out["vz_mps"][calm] - vz_true[calm])
+        label = f"order {order}, omega {omega} rad/s" + (", INS-aided" if aided else "")
+        print(f"    {label:<36} IAS 2sig {ias_2s * 3.6:.3f} km/h; vz 2xRMS {vz_2s:.3f}, "
+              f"p95.45 {vz_p:.3f}, max {vz_max:.2f} m/s; |a_z| < 0.5 m/s^2: p95.45 {vz_calm:.3f}")
 
 
 if __name__ == "__main__":

@@ -214,3 +214,25 @@ def test_out_of_table_pressure_flagged() -> None:
     out = comp.process(_air(np.array([0.0, 1.0]), np.array([50.0, 1000.0]), np.array([60.0, 1100.0])))
     assert out["flags"][0] & ad.FLAG_CLAMPED and not out["flags"][1] & ad.FLAG_CLAMPED
     assert out["h_abs_m"][0] > atm.H_MAX_M
+
+
+def test_vertical_speed_with_inertial_acceleration_follows_maneuvers() -> None:
+    # a 2 m/s^2 push-over (vertical speed 0 -> 15 m/s in ~12 s) at 3000 m, noisy pressure:
+    # with the inertial vertical acceleration (biased 0.02 m/s^2, noisy) the loop has no lag
+    rng = np.random.default_rng(11)
+    t = np.arange(0.0, 200.0, 0.02)
+    v = np.interp(t, [0.0, 50.0, 62.0, 120.0, 132.0, 200.0], [0.0, 0.0, 15.0, 15.0, 0.0, 0.0])
+    h = 3000.0 + np.concatenate([[0.0], np.cumsum(0.5 * (v[1:] + v[:-1]) * 0.02)])
+    a = np.gradient(v, t)
+    H = atm.geometric_to_geopotential(h)
+    ps = atm.pressure(H) + 2.0 * rng.standard_normal(t.size)
+    cfg = load_config(overrides={"airdata": {"vz_bandwidth_rad_s": 0.5}})
+    plain = ad.AirDataComputer(cfg).process(_air(t, ps, ps))
+    a_ins = a + 0.02 + 0.05 * rng.standard_normal(t.size)
+    aided = ad.AirDataComputer(cfg).process(_air(t, ps, ps), accel_up=a_ins)
+    late = t > 40.0
+    err_plain = np.abs(plain["vz_mps"] - v)[late]
+    err_aided = np.abs(aided["vz_mps"] - v)[late]
+    assert np.max(err_plain) > 2.0                 # the pressure-only loop lags the push-over
+    assert np.percentile(err_aided, 95.45) < 0.1
+    assert np.max(err_aided) < 0.25

@@ -164,9 +164,14 @@ class AirDataComputer:
         self.notes: list[str] = []
 
     # -- the block step ------------------------------------------------------------------------
-    def process(self, air: np.ndarray) -> np.ndarray:
+    def process(self, air: np.ndarray, accel_up: np.ndarray | None = None) -> np.ndarray:
         """Compute ``/nav/airdata`` records (``channel_dtype('/nav/airdata')``) for a block of
-        ``/air`` records (``kins.AirData``: time_s, p_static_pa, p_total_pa, t_air_k), time order."""
+        ``/air`` records (``kins.AirData``: time_s, p_static_pa, p_total_pa, t_air_k), time order.
+
+        ``accel_up`` (optional, one per record, m/s^2, up positive, gravity removed: e.g. the
+        inertial vertical acceleration interpolated to the air times) turns the vertical-speed
+        loop into the baro-inertial complementary filter: the loop then follows maneuvers
+        without the lag of the pressure-only loop (NaN entries: pressure only)."""
         c = self.c
         n = len(air)
         out = empty_records(NAV_AIRDATA, n)
@@ -213,10 +218,16 @@ class AirDataComputer:
         t_static = np.where(t_meas, static_temperature(tt, mach, c["recovery_factor"]), t_std)
         tas = mach * atm.speed_of_sound(t_static)
 
-        _, vz_geopot, _ = self.vz_filter.process(air["time_s"], h_abs, ok)
         scale = (atm.R_EARTH_GOST / (atm.R_EARTH_GOST - h_abs)) ** 2
         if c["vz_temperature_correction"]:
-            scale = scale * np.where(t_meas, t_static / atm.temperature(h_abs), 1.0)
+            scale = scale * np.where(t_meas, t_static / t_std, 1.0)
+        ext = None
+        if accel_up is not None:
+            a = np.asarray(accel_up, dtype=float)
+            if a.shape != (n,):
+                raise ValueError(f"accel_up must have one value per air record ({n}), got shape {a.shape}")
+            ext = a / scale                   # geometric -> pressure-altitude acceleration
+        _, vz_geopot, _ = self.vz_filter.process(air["time_s"], h_abs, ok, ext)
         vz = vz_geopot * scale
 
         flags = np.zeros(n, dtype=np.uint32)
