@@ -236,3 +236,23 @@ def test_vertical_speed_with_inertial_acceleration_follows_maneuvers() -> None:
     assert np.max(err_plain) > 2.0                 # the pressure-only loop lags the push-over
     assert np.percentile(err_aided, 95.45) < 0.1
     assert np.max(err_aided) < 0.25
+
+
+@pytest.mark.parametrize("dT", [-20.0, 0.0, 25.0])
+def test_vertical_speed_temperature_correction_in_a_non_standard_atmosphere(dT: float) -> None:
+    # hydrostatic ISA + dT troposphere in geopotential H: T = T0 + dT - L H,
+    # p = P0 ((T0 + dT - L H) / (T0 + dT))^(g0 / (R L)); a steady 10 m/s geopotential climb
+    t = np.arange(0.0, 120.0, 0.02)
+    H = 1000.0 + 10.0 * t
+    L = 0.0065
+    T = atm.T0 + dT - L * H
+    p = atm.P0 * (T / (atm.T0 + dT)) ** (atm.G0 / (atm.R_AIR * L))
+    comp = ad.AirDataComputer(load_config(), qfe_pa=atm.P0)
+    out = comp.process(_air(t, p, p, T))            # Pt = Ps: at rest in the air, T_total = T_s
+    late = t > 30.0
+    geo = (atm.R_EARTH_GOST / (atm.R_EARTH_GOST - H)) ** 2
+    np.testing.assert_allclose(out["vz_mps"][late], 10.0 * geo[late], rtol=2e-3)
+    plain = ad.AirDataComputer(load_config(overrides={"airdata": {"vz_temperature_correction": False}}),
+                               qfe_pa=atm.P0).process(_air(t, p, p, T))
+    ratio = (plain["vz_mps"][late] / out["vz_mps"][late]).mean()
+    assert ratio == pytest.approx(float(np.mean(atm.temperature(out["h_abs_m"][late]) / T[late])), rel=2e-3)
