@@ -7,6 +7,8 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
 
 from kinsreplay.nav import attitude as att
 from kinsreplay.nav import earth
@@ -375,3 +377,44 @@ def test_circle_drive_free_inertial_error_bound() -> None:
     print(f"circle 60 s: max position error {pos_err.max():.2e} m, velocity "
           f"{np.abs(states[:, 4:7] - vel(t[1:])).max():.2e} m/s, attitude "
           f"{_att_err(q_true, states[:, :4]).max():.2e} rad")
+
+
+@given(st.integers(0, 2**32 - 1), st.floats(0.001, 0.02), st.floats(-80.0, 80.0), st.floats(0.0, 0.05),
+       st.floats(0.0, 0.5))
+def test_property_inverse_recovers_any_increments(seed: int, dt: float, lat_deg: float, rot: float,
+                                                 acc: float) -> None:
+    """For random increments (up to 0.05 rad and 0.5 m/s a step, any rate from 50 Hz to 1 kHz,
+    any latitude within 80 deg), integrate then invert gives the increments back."""
+    rng = np.random.default_rng(seed)
+    n = 200
+    dth = rng.normal(0.0, rot, (n, 3)) + 1e-3 * rng.normal(0.0, 1.0, 3)
+    dv = rng.normal(0.0, acc, (n, 3)) + np.array([0.0, 0.0, -9.8 * dt])
+    dts = dt * (1.0 + 0.1 * rng.random(n))
+    q0 = att.quat_normalize(rng.normal(size=4))
+    s0 = sd.make_state(q0, rng.normal(0.0, 20.0, 3), math.radians(lat_deg), 1.0, rng.uniform(-100, 5000))
+    states = sd.integrate(s0, dth, dv, dts)
+    full = np.vstack([s0, states])
+    t = np.concatenate([[0.0], np.cumsum(dts)])
+    dth2, dv2 = sd.increments_from_trajectory(t, full[:, :4], full[:, 4:7], full[:, 7], full[:, 8],
+                                              full[:, 9])
+    np.testing.assert_allclose(dth2, dth, atol=1e-11)
+    np.testing.assert_allclose(dv2, dv, atol=1e-9)
+
+
+def test_rate_records_and_increment_helpers() -> None:
+    from kinsreplay.channels import empty_records
+
+    imu = empty_records("/imu", 3)
+    imu["dt_s"] = [0.005, 0.01, 0.005]
+    imu["gyro_x"], imu["gyro_y"], imu["gyro_z"] = 1.0, 2.0, 3.0
+    imu["acc_x"], imu["acc_y"], imu["acc_z"] = 0.0, 0.0, -9.8
+    dth, dv, dt = sd.imu_increments(imu)
+    np.testing.assert_allclose(dth[1], [0.01, 0.02, 0.03])
+    np.testing.assert_allclose(dv[0], [0.0, 0.0, -0.049])
+    s0 = sd.make_state(att.euler_to_quat(0.0, 0.0, 0.0), np.zeros(3), 0.5, 0.5, 0.0)
+    gyro = np.stack([imu["gyro_x"], imu["gyro_y"], imu["gyro_z"]], axis=1)
+    acc = np.stack([imu["acc_x"], imu["acc_y"], imu["acc_z"]], axis=1)
+    np.testing.assert_array_equal(sd.integrate_rates(s0, gyro, acc, dt), sd.integrate(s0, dth, dv, dt))
+    with pytest.raises(ValueError, match="strictly increasing"):
+        sd.increments_from_trajectory(np.array([0.0, 0.0]), np.tile(s0[:4], (2, 1)), np.zeros((2, 3)),
+                                      np.zeros(2), np.zeros(2), np.zeros(2))
