@@ -581,3 +581,35 @@ def test_damaged_files_give_input_error_or_intact_data(tmp_path_factory, edits, 
                 r.read_messages("/replay/events")
     except KinsError as exc:
         assert "fz.mcap" in str(exc)
+
+
+def test_copy_channels_keeps_foreign_channels_byte_for_byte(tmp_path: Path) -> None:
+    """A JSON channel from another tool is copied with its schema, log times and bytes."""
+    import json
+
+    from mcap.reader import make_reader
+    from mcap.writer import Writer
+
+    src = tmp_path / "foreign.mcap"
+    payloads = [json.dumps({"v": i}).encode() for i in range(30)]
+    with open(src, "wb") as f:
+        w = Writer(f)
+        w.start()
+        sid = w.register_schema("Counter", "jsonschema", b'{"type": "object"}')
+        cid = w.register_channel("/counter", "json", sid)
+        for i, p in enumerate(payloads):
+            w.add_message(cid, log_time=10**9 * i, data=p, publish_time=10**9 * i)
+        w.finish()
+    dst = tmp_path / "copy.mcap"
+    with McapReader(src) as r, McapWriter(dst) as w:
+        with pytest.raises(InputError, match="encoded as 'json'"):
+            r.read("/counter")
+        w.copy_channels(r, ["/counter"])
+        with pytest.raises(KinsError, match="not a kins-replay schema"):
+            w.write_messages("/counter", [{"v": 1}], [0.0], schema="Counter")
+    with open(dst, "rb") as f:
+        got = [
+            (s.name, s.encoding, c.message_encoding, m.log_time, m.data)
+            for s, c, m in make_reader(f).iter_messages()
+        ]
+    assert got == [("Counter", "jsonschema", "json", 10**9 * i, p) for i, p in enumerate(payloads)]

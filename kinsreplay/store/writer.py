@@ -25,7 +25,7 @@ from typing import Any, BinaryIO
 import numpy as np
 
 from kinsreplay import __version__
-from kinsreplay.channels import CHANNEL_SCHEMAS, message_class
+from kinsreplay.channels import _SCHEMA_MODULES, CHANNEL_SCHEMAS, message_class
 from kinsreplay.errors import KinsError
 from kinsreplay.fileio import atomic_output
 from kinsreplay.store._fixed_layout import OPCODE_MESSAGE, encode_messages, log_times_ns
@@ -234,7 +234,8 @@ class McapWriter:
         )
         self._channel_records.append(rec)
         self._write(rec)
-        layout = fixed_layout(name) if encoding == "protobuf" and message_encoding == "protobuf" else None
+        ours = encoding == "protobuf" and message_encoding == "protobuf" and name in _SCHEMA_MODULES
+        layout = fixed_layout(name) if ours else None
         ch = _Channel(id=cid, topic=topic, schema_id=sid, schema_name=name, layout=layout)
         self._channels[topic] = ch
         return ch
@@ -272,6 +273,10 @@ class McapWriter:
         t = check_times(topic, list(times_s), len(messages))
         if not messages:
             return
+        if ch.schema_name not in _SCHEMA_MODULES:
+            raise KinsError(
+                f"{topic}: schema {ch.schema_name} is not a kins-replay schema; cannot write to it"
+            )
         cls = message_class(ch.schema_name)
         if ch.layout is not None:
             rows = [message_to_dict(m) if isinstance(m, cls) else m for m in messages]
