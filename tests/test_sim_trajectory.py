@@ -150,7 +150,8 @@ def test_flight_air_angles_and_coordinated_turns(flight) -> None:
     ground_speed = np.linalg.norm(s.v_ned, axis=1)
     assert np.max(np.abs(ground_speed[fly] - tas[fly])) > 5.0            # the wind shows
     # the steep right turn: bank = atan(V chi' / g) with beta ~ 0
-    i = np.searchsorted(tr.t_knots, 368.0 + 20.0)
+    phases = dict(reversed(p.split(" ", 1)) for p in tr.info["phases_s"].split("; "))
+    i = np.searchsorted(tr.t_knots, float(phases["steep right turn"]) + 20.0)
     j = np.arange(i - 20, i + 20)
     chi_dot = np.gradient(tr.angles[:, 0], tr.t_knots)[j]
     v_air = np.linalg.norm(tr.v_design[j] - tr.wind_ned[j], axis=1)

@@ -62,7 +62,7 @@ class Segment:
 SCRIPT: tuple[Segment, ...] = (
     Segment("take-off roll", 24.0, 62.0, transition_s=None, air=0.0),
     Segment("rotation", 4.0, 66.0, 0.0, transition_s=None, air=1.0),
-    Segment("climb", 40.0, 80.0, 12.0, 0.0, transition_s=8.0),
+    Segment("climb", 30.0, 80.0, 12.0, 0.0, transition_s=8.0),
     Segment("climbing turn", 35.0, 85.0, 8.0, 30.0),
     Segment("level off", 15.0, 110.0, 0.0, 0.0),
     Segment("left turn", 40.0, 110.0, 0.0, -45.0),
@@ -75,9 +75,9 @@ SCRIPT: tuple[Segment, ...] = (
     Segment("pull-up", 15.0, 115.0, 0.0, 0.0),
     Segment("steep right turn", 40.0, 110.0, 4.0, 60.0),
     Segment("roll out", 10.0, 100.0, 0.0, 0.0),
-    Segment("S-turn left", 20.0, 95.0, 0.0, -30.0),
-    Segment("S-turn right", 20.0, 90.0, 0.0, 30.0),
-    Segment("wings level", 12.0, 80.0, 0.0, 0.0),
+    Segment("S-turn left", 15.0, 95.0, 0.0, -30.0),
+    Segment("S-turn right", 15.0, 90.0, 0.0, 30.0),
+    Segment("wings level", 10.0, 80.0, 0.0, 0.0),
 )
 _HOLDING: tuple[Segment, ...] = (
     Segment("holding straight", 30.0, 90.0),
@@ -89,7 +89,7 @@ _HOLDING: tuple[Segment, ...] = (
 _APPROACH_V = 65.0
 _APPROACH_GAMMA_DEG = 4.0
 _FLARE_S = 10.0
-_LANDING_ROLL_S = 30.0
+_LANDING_ROLL_S = 25.0
 
 
 def _smoothstep(u: np.ndarray) -> np.ndarray:

@@ -43,6 +43,8 @@ SCENARIOS: dict[str, Callable[[dict[str, Any], float | None], Trajectory]] = {
 }
 #: whether the scenario's air data include a pitot (total) pressure
 PITOT: dict[str, bool] = {"drive": False, "flight": True, "static": False}
+#: zstd level of the recordings (noisy sensor data: level 9 saves ~10 % over 1 for ~1 s per 10 min)
+COMPRESSION_LEVEL = 9
 _STREAMS = ("gyro", "accel", "mag", "air", "gnss", "reference")
 
 
@@ -122,9 +124,9 @@ def simulate(scenario: str, config: dict[str, Any] | None = None, seed: int = 0,
 
 
 def write_mcap(rec: Recording, path: str | Path) -> None:
-    """Write the recording to an MCAP file (atomically)."""
+    """Write the recording to an MCAP file (atomically, zstd level :data:`COMPRESSION_LEVEL`)."""
     from kinsreplay.store import McapWriter
 
-    with McapWriter(path, metadata=rec.metadata) as writer:
+    with McapWriter(path, metadata=rec.metadata, level=COMPRESSION_LEVEL) as writer:
         for topic, records in rec.channels.items():
             writer.write_records(topic, records)
