@@ -81,7 +81,7 @@ def summarize(path: Path, recover: bool = False) -> dict[str, Any]:
             "channels": channels,
             "metadata": r.metadata(),
         }
-        if IMU in topics and topics[IMU].count:
+        if IMU in topics and topics[IMU].count and topics[IMU].schema_name == "kins.Imu":
             gaps = imu_gaps(r.read(IMU)["time_s"])
             report["imu_gaps"] = {"topic": IMU, **gaps}
         if recover:
