@@ -87,6 +87,9 @@ def align_stationary(imu: np.ndarray, mag: np.ndarray | None, lat_rad: float, lo
     Raises InputError when the interval has too few samples or no heading can be found.
     """
     cfg, sensors = _section(config)
+    for key in ("duration_s", "window_s"):
+        if not cfg[key] > 0:
+            raise ConfigError(f"alignment.{key} must be positive, got {cfg[key]}")
     if imu.shape[0] < 2:
         raise InputError(f"/imu: {imu.shape[0]} samples, at least 2 are needed for the alignment")
     t_all = np.asarray(imu["time_s"], dtype=float)

@@ -134,6 +134,7 @@ class AutonomousMode:
         self._last_relay = True
         self._warned_no_mag = False
         self._saw_mag_channel = False
+        self.last_flags = np.zeros(0, dtype=np.uint8)
 
     def step_block(self, imu: np.ndarray, aids: dict[str, np.ndarray]) -> BlockResult:
         """Integrate one block of ``kins.Imu`` records (checked; time order) with the ``/mag``
