@@ -613,3 +613,26 @@ def test_copy_channels_keeps_foreign_channels_byte_for_byte(tmp_path: Path) -> N
             for s, c, m in make_reader(f).iter_messages()
         ]
     assert got == [("Counter", "jsonschema", "json", 10**9 * i, p) for i, p in enumerate(payloads)]
+
+
+def test_summary_crc_follows_the_spec(good_file) -> None:
+    """Footer summary_crc = CRC-32 of the bytes from summary start through the footer's
+    summary_offset_start field (MCAP spec); summary offsets point at their record groups."""
+    import zlib
+
+    path, _ = good_file
+    data = path.read_bytes()
+    footer = len(data) - 8 - 29
+    assert data[footer] == 0x02 and data[-8:] == b"\x89MCAP0\r\n"
+    summary_start, offsets_start, crc = struct.unpack_from("<QQI", data, footer + 9)
+    assert crc == zlib.crc32(data[summary_start : footer + 9 + 16])
+    pos = offsets_start
+    groups = {}
+    while pos < footer:
+        op, length = struct.unpack_from("<BQ", data, pos)
+        assert op == 0x0E
+        group_op, start, glen = struct.unpack_from("<BQQ", data, pos + 9)
+        groups[group_op] = (start, glen)
+        assert data[start] == group_op
+        pos += 9 + length
+    assert {0x03, 0x04, 0x0B, 0x08} <= set(groups)  # schemas, channels, statistics, chunk indexes
