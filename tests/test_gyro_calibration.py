@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
-from kinsreplay.calibration.gyro_fit import fit_gyro_calibration, hat_basis
+from kinsreplay.calibration.gyro_fit import SegmentAccumulator, fit_gyro_calibration, hat_basis
 from kinsreplay.cli import app
 from kinsreplay.config import load_config
 from kinsreplay.errors import InputError
@@ -139,3 +139,25 @@ def test_cli_simulate_calibrate_compensate(tmp_path: Path) -> None:
         w.write_records(IMU, imu[:10])
     res = runner.invoke(app, ["calibrate", "gyro", str(bare), "-o", str(plain)])
     assert res.exit_code != 0 and not plain.exists()
+
+
+def test_segment_accumulator_blockwise_equals_direct_means() -> None:
+    model = _model(15)
+    imu, segs = simulate_gyro_calibration(model, CalibrationSchedule.quick())
+    imu["gyro_y"][1000:1010] = np.nan                     # skipped samples
+    acc = SegmentAccumulator(segs, 1.0)
+    cuts = np.sort(np.random.default_rng(1).choice(len(imu), 25, replace=False))
+    for part in np.split(imu, cuts):
+        acc.add(part)
+    got = acc.result()
+    assert len(got) == len(segs)
+    t = imu["time_s"]
+    for g in got:
+        sel = (t > g["t0_s"] + 1.0) & (t <= g["t1_s"] - 1.0)
+        u = np.column_stack([imu[f"gyro_{a}"][sel] for a in "xyz"])
+        f = np.column_stack([imu[f"gyro_freq_{a}"][sel] for a in "xyz"])
+        ok = np.all(np.isfinite(u), axis=1)
+        assert g["n"] == ok.sum()
+        np.testing.assert_allclose(g["u"], u[ok].mean(axis=0), rtol=1e-12, atol=1e-15)
+        np.testing.assert_allclose(g["f"], f[ok].mean(axis=0), rtol=1e-13)
+        np.testing.assert_allclose(g["u_std"], u[ok].std(axis=0), rtol=1e-7)

@@ -68,25 +68,68 @@ def _lsq(A: np.ndarray, y: np.ndarray, reg: np.ndarray, lam: float) -> np.ndarra
     return p
 
 
+class SegmentAccumulator:
+    """Per-segment sums of the measured rate and frequency, fed block by block (bounded memory).
+
+    ``segments``: the session log (dicts with ``t0_s``, ``t1_s``); samples with time in
+    (t0 + settle_s, t1 - settle_s] count, samples with a NaN rate or frequency are skipped.
+    Sums are taken about the first sample of each segment, so the variance keeps its precision.
+    """
+
+    def __init__(self, segments: list[dict[str, Any]], settle_s: float) -> None:
+        self.segments = segments
+        self.lo = np.array([s["t0_s"] + settle_s for s in segments], dtype=float)
+        self.hi = np.array([s["t1_s"] - settle_s for s in segments], dtype=float)
+        m = len(segments)
+        self.n = np.zeros(m, dtype=np.int64)
+        self.shift = np.full((m, 3), np.nan)
+        self.su = np.zeros((m, 3))
+        self.suu = np.zeros((m, 3))
+        self.sf = np.zeros((m, 3))
+
+    def add(self, imu: np.ndarray) -> None:
+        """Accumulate one time-ordered block of ``/imu`` records."""
+        if len(imu) == 0:
+            return
+        t = np.asarray(imu["time_s"], dtype=float)
+        gyro = np.column_stack([imu[f"gyro_{a}"] for a in AXES]).astype(float)
+        freq = np.column_stack([imu[f"gyro_freq_{a}"] for a in AXES]).astype(float)
+        good = np.all(np.isfinite(gyro), axis=1) & np.all(np.isfinite(freq), axis=1)
+        for i in np.flatnonzero((self.hi >= t[0]) & (self.lo < t[-1])):
+            a = np.searchsorted(t, self.lo[i], side="right")
+            b = np.searchsorted(t, self.hi[i], side="right")
+            sel = good[a:b]
+            g, f = gyro[a:b][sel], freq[a:b][sel]
+            if len(g) == 0:
+                continue
+            if np.isnan(self.shift[i, 0]):
+                self.shift[i] = g[0]
+            d = g - self.shift[i]
+            self.n[i] += len(g)
+            self.su[i] += d.sum(axis=0)
+            self.suu[i] += (d * d).sum(axis=0)
+            self.sf[i] += f.sum(axis=0)
+
+    def result(self) -> list[dict[str, Any]]:
+        """Segments with at least 2 samples: the log entry plus mean rate ``u`` (3,), mean
+        frequency ``f`` (3,), rate standard deviation ``u_std`` (3,) and sample count ``n``."""
+        out = []
+        for i, seg in enumerate(self.segments):
+            n = int(self.n[i])
+            if n < 2:
+                continue
+            mean_d = self.su[i] / n
+            var = np.maximum(self.suu[i] / n - mean_d**2, 0.0)
+            out.append({**seg, "u": self.shift[i] + mean_d, "f": self.sf[i] / n, "u_std": np.sqrt(var),
+                        "n": n})
+        return out
+
+
 def segment_means(imu: np.ndarray, segments: list[dict[str, Any]], settle_s: float) -> list[dict[str, Any]]:
     """Per segment: mean rate and frequency (3,), std of the rate, sample count (settling trimmed)."""
-    t = np.asarray(imu["time_s"], dtype=float)
-    gyro = np.column_stack([imu[f"gyro_{a}"] for a in AXES]).astype(float)
-    freq = np.column_stack([imu[f"gyro_freq_{a}"] for a in AXES]).astype(float)
-    out = []
-    for seg in segments:
-        lo = np.searchsorted(t, seg["t0_s"] + settle_s, side="right")
-        hi = np.searchsorted(t, seg["t1_s"] - settle_s, side="right")
-        if hi - lo < 2:
-            continue
-        g, f = gyro[lo:hi], freq[lo:hi]
-        if np.any(~np.isfinite(g)) or np.any(~np.isfinite(f)):
-            ok = np.all(np.isfinite(g), axis=1) & np.all(np.isfinite(f), axis=1)
-            g, f = g[ok], f[ok]
-            if len(g) < 2:
-                continue
-        out.append({**seg, "u": g.mean(axis=0), "f": f.mean(axis=0), "u_std": g.std(axis=0), "n": len(g)})
-    return out
+    acc = SegmentAccumulator(segments, settle_s)
+    acc.add(imu)
+    return acc.result()
 
 
 def _fit_scale(fc: np.ndarray, rc: np.ndarray, c: np.ndarray, rate: list[dict[str, Any]], k: int,
@@ -159,19 +202,25 @@ def _fit_axis(k: int, segs: list[dict[str, Any]], freq_points: int | None, rate_
     return AxisCalibration(fc, c, rc, tabs[1.0], tabs[-1.0]), report
 
 
-def fit_gyro_calibration(imu: np.ndarray, segments: list[dict[str, Any]], *, freq_points: int | None = None,
-                         rate_grid_dps: list[float] | None = None, settle_s: float = 1.0, reg: float = 1e-6,
-                         origin: str = "calibration", info: dict[str, str] | None = None,
-                         ) -> tuple[GyroCalibration, dict[str, dict[str, float]]]:
-    """Fit the tables of all three axes: ``(GyroCalibration, report per axis)``.
+def fit_gyro_calibration(imu: np.ndarray, segments: list[dict[str, Any]], *, settle_s: float = 1.0,
+                         **options: Any) -> tuple[GyroCalibration, dict[str, dict[str, float]]]:
+    """Fit the tables of all three axes from the whole ``/imu`` of a session (see
+    :func:`fit_segment_means` for the options): ``(GyroCalibration, report per axis)``."""
+    return fit_segment_means(segment_means(imu, segments, settle_s), **options)
+
+
+def fit_segment_means(segs: list[dict[str, Any]], *, freq_points: int | None = None,
+                      rate_grid_dps: list[float] | None = None, reg: float = 1e-6,
+                      origin: str = "calibration", info: dict[str, str] | None = None,
+                      ) -> tuple[GyroCalibration, dict[str, dict[str, float]]]:
+    """Fit the tables of all three axes from segment means (:class:`SegmentAccumulator`).
 
     ``freq_points``: number of FC points (None: one per temperature plateau);
-    ``rate_grid_dps``: the RC grid in deg/s (None: the table-rate magnitudes); ``settle_s``
-    trimmed at both ends of each segment; ``reg`` the relative weight of the smoothing term.
+    ``rate_grid_dps``: the RC grid in deg/s (None: the table-rate magnitudes); ``reg`` the
+    relative weight of the smoothing term.
     """
     if freq_points is not None and freq_points < 1:
         raise InputError(f"{origin}: --freq-points must be at least 1")
-    segs = segment_means(imu, segments, settle_s)
     if not segs:
         raise InputError(f"{origin}: no calibration segment holds data "
                          "(check the schedule against the /imu times)")

@@ -24,7 +24,7 @@ def gyro(
     """Least-squares fit of bias c(f) and scale factors mk(f, rate, sign) per gyro axis."""
     import json
 
-    from kinsreplay.calibration.gyro_fit import fit_gyro_calibration
+    from kinsreplay.calibration.gyro_fit import SegmentAccumulator, fit_segment_means
     from kinsreplay.channels import IMU
     from kinsreplay.errors import InputError
     from kinsreplay.sim.gyro_calibration import METADATA_NAME
@@ -45,11 +45,22 @@ def gyro(
             segments = json.loads(meta[METADATA_NAME]["segments"])
         except json.JSONDecodeError as exc:
             raise InputError(f"{recording}: '{METADATA_NAME}' segments are not valid JSON: {exc}") from None
-        imu = reader.read(IMU)
-    typer.echo(f"read {len(imu)} /imu samples, {len(segments)} segments from {recording}", err=True)
-    cal, report = fit_gyro_calibration(imu, segments, freq_points=freq_points, rate_grid_dps=rate_grid,
-                                       settle_s=settle_s, origin=str(recording),
-                                       info={"source": str(recording), "tool": "kins-replay calibrate gyro"})
+        if not isinstance(segments, list) or not all(isinstance(s, dict) for s in segments):
+            raise InputError(f"{recording}: '{METADATA_NAME}' segments must be a JSON list of objects")
+        keys = ("axis", "kind", "t0_s", "t1_s", "temp_c", "table_rate_rps", "true_rate_rps")
+        for i, seg in enumerate(segments):
+            missing = [k for k in keys if k not in seg]
+            if missing:
+                raise InputError(f"{recording}: '{METADATA_NAME}' segment {i} lacks '{missing[0]}'")
+        acc = SegmentAccumulator(segments, settle_s)
+        n = 0
+        for _, _, block in reader.iter_blocks([IMU], block_s=60.0):
+            acc.add(block[IMU])
+            n += len(block[IMU])
+    typer.echo(f"read {n} /imu samples, {len(segments)} segments from {recording}", err=True)
+    cal, report = fit_segment_means(acc.result(), freq_points=freq_points, rate_grid_dps=rate_grid,
+                                    origin=str(recording),
+                                    info={"source": str(recording), "tool": "kins-replay calibrate gyro"})
     cal.save(output)
     if json_out:
         typer.echo(json.dumps(report, indent=2))
