@@ -636,3 +636,27 @@ def test_summary_crc_follows_the_spec(good_file) -> None:
         assert data[start] == group_op
         pos += 9 + length
     assert {0x03, 0x04, 0x0B, 0x08} <= set(groups)  # schemas, channels, statistics, chunk indexes
+
+
+def test_reordered_or_padded_record_arrays_are_repacked(tmp_path: Path) -> None:
+    imu = imu_records(20)
+    names = list(imu.dtype.names)[::-1]
+    reordered = np.empty(20, dtype=[(n, "<f8") for n in names])
+    padded = np.empty(
+        20,
+        dtype=np.dtype(
+            {
+                "names": list(imu.dtype.names),
+                "formats": ["<f8"] * len(names),
+                "offsets": [16 * i for i in range(len(names))],
+            }
+        ),
+    )
+    for n in names:
+        reordered[n] = imu[n]
+        padded[n] = imu[n]
+    with McapWriter(tmp_path / "r.mcap") as w:
+        w.write_records("/imu", reordered)
+        w.write_records("/imu/compensated", padded)
+    with McapReader(tmp_path / "r.mcap") as r:
+        assert same_bits(r.read("/imu"), imu) and same_bits(r.read("/imu/compensated"), imu)

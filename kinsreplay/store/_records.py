@@ -43,6 +43,17 @@ def coerce_records(topic: str, records: Any, dtype: np.dtype) -> np.ndarray:
     """``records`` (structured array of ``dtype`` or a mapping of equal-length columns) as a
     contiguous structured array of ``dtype``; KinsError when it breaks the schema."""
     if isinstance(records, np.ndarray) and records.dtype.names is not None:
+        fields = records.dtype.fields or {}
+        if (
+            records.dtype != dtype
+            and set(fields) == set(dtype.names)
+            and all(fields[f][0] == dtype[f] for f in dtype.names)
+        ):
+            # same fields and types in another order or with padding: repack
+            repacked = np.empty(records.shape, dtype=dtype)
+            for f in dtype.names:
+                repacked[f] = records[f]
+            records = repacked
         if records.dtype != dtype:
             have = dict(records.dtype.fields or {})
             missing = [f for f in dtype.names if f not in have]
