@@ -255,3 +255,23 @@ def test_toml_round_trip_random_tables(kf: int, kr: int, seed: int) -> None:
     comp = GyroCompensator(back)
     out = comp.process(_imu(rng.normal(0, 0.5, (20, 3)), rng.uniform(4850.0, 5150.0, (20, 3))))
     assert np.all(np.isfinite(np.column_stack([out[f"gyro_{a}"] for a in "xyz"])))
+
+
+_values = st.recursive(
+    st.none() | st.booleans() | st.integers(-3, 3) | st.floats(allow_nan=True) | st.text(max_size=3),
+    lambda inner: st.lists(inner, max_size=4) | st.dictionaries(st.text(max_size=3), inner, max_size=3),
+    max_leaves=12)
+
+
+@given(st.dictionaries(st.sampled_from(["x", "y", "z", "freq_hz", "bias_dph", "rate_dps", "scale_pos"]),
+                       _values, max_size=4),
+       st.sampled_from(["x", "y", "z"]))
+def test_malformed_documents_give_one_line_errors(section: dict, axis: str) -> None:
+    doc = {"format": "kins-gyro-calibration", "version": 1, **{a: {} for a in "xyz"}}
+    good = _cal().to_toml()
+    doc.update({k: v for k, v in tomllib.loads(good).items() if k in "xyz"})
+    doc[axis] = {**doc[axis], **section}
+    try:
+        parse_gyro_calibration(doc, "fuzz.toml")
+    except InputError as exc:
+        assert str(exc).startswith("fuzz.toml") and "\n" not in str(exc)
