@@ -133,6 +133,12 @@ def main() -> None:
     print(f"  mcap library write ({m} msgs) {m / t_lib_write:12,.0f} msg/s")
     print(f"  mcap library read  ({m} msgs) {m / t_lib_read:12,.0f} msg/s  (protobuf decoder)")
     print(f"  mcap library file size        {lib_size / m:12.1f} bytes/msg (zero fields dropped)")
+    print(
+        f"  ratio to the library path      write x{(args.n / t_write) / (m / t_lib_write):.0f}, "
+        f"read x{(args.n / t_read) / (m / t_lib_read):.0f}"
+    )
+    load = os.getloadavg()[0]
+    print(f"  machine: {os.cpu_count()} cores, load average {load:.1f} (rates scale down with load)")
     for p in tmp.iterdir():
         p.unlink()
     tmp.rmdir()
