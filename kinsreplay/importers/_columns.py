@@ -62,7 +62,7 @@ def parse_block(data: bytes, first_line: int, names: list[str], wanted: list[str
         table = pacsv.read_csv(pa.py_buffer(data), read_options=read, parse_options=parse,
                                convert_options=pacsv.ConvertOptions(
                                    include_columns=wanted, column_types=dict.fromkeys(wanted, pa.float64())))
-        columns = {c: table.column(c).to_numpy() for c in wanted}
+        columns = {c: float_column(table.column(c)) for c in wanted}
         bad_text: dict[str, np.ndarray] = {}
     except pa.ArrowInvalid:
         bad_rows.clear()
@@ -92,6 +92,24 @@ def parse_block(data: bytes, first_line: int, names: list[str], wanted: list[str
         report.ignored += int(blank.sum())
         keep &= ~blank
     return block.take(keep) if not keep.all() else block
+
+
+def float_column(col: pa.ChunkedArray) -> np.ndarray:
+    """A float64 pyarrow column as a numpy array, nulls as NaN.
+
+    Read straight from the Arrow buffers (pyarrow's own ``to_numpy`` of a column with nulls
+    goes through pandas, a slow import the command line does not otherwise need).
+    """
+    arr = col.chunk(0) if col.num_chunks == 1 else col.combine_chunks()
+    n = len(arr)
+    if n == 0:
+        return np.empty(0, dtype=np.float64)
+    validity, data = arr.buffers()[:2]
+    values = np.frombuffer(data, dtype=np.float64, count=arr.offset + n)[arr.offset:]
+    if arr.null_count:
+        bits = np.unpackbits(np.frombuffer(validity, dtype=np.uint8), bitorder="little")
+        values = np.where(bits[arr.offset: arr.offset + n].astype(bool), values, np.nan)
+    return values
 
 
 def normalise_whitespace(data: bytes) -> bytes:
