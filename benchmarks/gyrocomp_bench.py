@@ -80,7 +80,7 @@ def in_run(model: WaveGyroModel, cal, rotate: bool, startup_s: float = 60.0,
 
 
 def scenario(cfg: dict, seed: int, schedule: CalibrationSchedule, calib_changes: dict, gm_in_run: bool,
-             rotate: bool = False) -> tuple[dict[str, np.ndarray], dict, float]:
+             rotate: bool = False, runs: int = 1) -> tuple[dict[str, np.ndarray], dict, float]:
     c = dict(cfg)
     c.update(calib_changes)
     model = WaveGyroModel(c, np.random.default_rng(seed))
@@ -90,20 +90,23 @@ def scenario(cfg: dict, seed: int, schedule: CalibrationSchedule, calib_changes:
     # the same unit in its own run: in-run noise at the specification
     model.arw_rps_rthz = np.radians(cfg["arw_dpsh"]) / 60.0
     model.gm_sigma_rps = (cfg["bias_instability_dph"] if gm_in_run else 0.0) * DPH
-    res = in_run(model, cal, rotate)
+    results = [in_run(model, cal, rotate) for _ in range(runs)]
+    res = {key: np.mean([r[key] for r in results], axis=0) for key in results[0]}
     return res, report, time.perf_counter() - t0
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--runs", type=int, default=1, help="in-run hours per scenario (new power-on and "
+                    "noise each); the figures are the mean of the per-run maxima")
     args = ap.parse_args()
     cfg = load_config()["sensors"]["gyro"]
     print(f"gyro compensation benchmark: one simulated unit (seed {args.seed}), calibrated on a simulated "
           "rate table,")
     print("  then 1 h still at 56 N warming -40 -> +50 degC; residual = 100-s sliding mean of the rate "
           "error,")
-    print("  max over the run after the 60-s start-up, deg/h per axis (x y z)")
+    print(f"  max over the run after the 60-s start-up, deg/h per axis (x y z); mean over {args.runs} run(s)")
     print(f"  gyro: bias {cfg['bias_dph']} deg/h, ARW {cfg['arw_dpsh']} deg/sqrt(h), GM "
           f"{cfg['bias_instability_dph']} deg/h / {cfg['bias_corr_time_s']} s, "
           f"SF {cfg['scale_factor_ppm']} ppm, asymmetry {cfg['scale_asymmetry_ppm']} ppm, "
@@ -135,7 +138,7 @@ def main() -> None:
         return " ".join(f"{x:6.1f}" for x in v)
 
     for label, sched, changes, gm, rot in rows:
-        res, report, wall = scenario(cfg, args.seed, sched, changes, gm, rot)
+        res, report, wall = scenario(cfg, args.seed, sched, changes, gm, rot, args.runs)
         se = max(r["bias_stderr_dph"] for r in report.values())
         print(f"  {label:<32} {fmt(res['raw']):>20} {fmt(res['tables']):>20} {fmt(res['+b0']):>20} "
               f"{se:>10.2f} {wall:>5.1f}")
