@@ -166,3 +166,17 @@ def test_random_lines_never_crash(tmp_path, lines):
     assert rep.read >= r.size
     assert np.isfinite(r["time_s"]).all() and (np.diff(r["time_s"]) > 0).all()
     assert rep.read == rep.ignored + rep.rejected_total + r.size or "\r" in "".join(lines)
+
+
+@given(values=st.lists(st.one_of(st.none(), st.floats(allow_nan=False)), max_size=40),
+       start=st.integers(0, 10), chunks=st.integers(1, 3))
+def test_float_column_matches_pyarrow(values, start, chunks):
+    import pyarrow as pa
+
+    from kinsreplay.importers._columns import float_column
+
+    arr = pa.array(values, type=pa.float64())[min(start, len(values)):]
+    parts = [arr[i::chunks] for i in range(chunks)] if len(arr) else [arr]
+    col = pa.chunked_array(parts, type=pa.float64())
+    want = [np.nan if v is None else v for part in parts for v in part.to_pylist()]
+    np.testing.assert_array_equal(float_column(col), np.asarray(want, dtype=np.float64))
