@@ -94,7 +94,8 @@ def test_invalid_fixes_and_bad_lines_are_counted(tmp_path):
              nmea(GGA.replace("123519.00", "123524.00")),                   # 6 no prefix
              "garbage",                                                      # 7
              f"8.0,{nmea(GGA.replace('123519.00', '123525.00'))}",          # 8 good
-             f"7.0,{nmea(GGA.replace('123519.00', '123526.00'))}"]          # 9 time going back
+             f"7.0,{nmea(GGA.replace('123519.00', '123526.00'))}",          # 9 time going back
+             f"9.0,{nmea('GPGGA,,,,,,0,00,99.99,,,,,,')}"]                   # 10 no fix, no time
     r, rep = _read(tmp_path, lines)
     assert r.size == 1 and r["time_s"][0] == 8.0
     first = {k: v.first_lines for k, v in rep.rejected.items()}
@@ -106,6 +107,7 @@ def test_invalid_fixes_and_bad_lines_are_counted(tmp_path):
     assert first["no recorder time prefix (other lines have one)"] == [6]
     assert first["not an NMEA sentence"] == [7]
     assert first["time not after the previous epoch"] == [9]
+    assert first["GPGGA without UTC time (no fix yet)"] == [10]
     with pytest.raises(InputError, match="line 1: invalid fix"):
         _read(tmp_path, lines, strict=True)
 

@@ -78,6 +78,10 @@ class _Epoch:
     lines: list[int] = field(default_factory=list)
 
 
+class _NoTimeError(Exception):
+    """A sentence whose UTC time field is empty (receivers send these before the first fix)."""
+
+
 def checksum_ok(sentence: str) -> bool | None:
     """True/False for a sentence ``$...*hh`` whose checksum matches / does not; None if it has none."""
     star = sentence.rfind("*")
@@ -192,6 +196,9 @@ class _Decoder:
         address = fields[0].upper()
         try:
             kind = self._dispatch(address, fields, line, number, recorder)
+        except _NoTimeError:
+            rep.reject(f"{address} without UTC time (no fix yet)", number)
+            return
         except (ValueError, IndexError, TypeError, ArithmeticError) as exc:
             rep.reject(f"malformed {address} sentence ({_short(exc)})", number)
             if self.epoch is not None and self.epoch.lines == [number]:
@@ -291,6 +298,8 @@ class _Decoder:
     # -- epochs --------------------------------------------------------------------------
     def _timed(self, utc_field: str, number: int, recorder: float) -> _Epoch:
         key = utc_field.strip()
+        if not key:
+            raise _NoTimeError
         sod = utc_seconds(key)
         ep = self.epoch
         if ep is not None and ep.utc_key is None:
