@@ -1,7 +1,7 @@
 """MCAP reader returning numpy records, chunk by chunk (MCAP specification, https://mcap.dev/spec).
 
-The reader locates chunks through the summary's chunk index (or, for a file without a
-summary and with ``recover=True``, by scanning the data section record by record), reads
+The reader locates chunks through the summary's chunk index (or, for a file without one, and
+when recovering a damaged file, by scanning the data section record by record), reads
 one chunk at a time, checks its CRC, decompresses it (zstd, lz4 or none) and decodes the
 messages of the wanted channels: fixed-layout channels in bulk
 (:mod:`kinsreplay.store._fixed_layout`), anything else with the protobuf decoder built from
@@ -26,22 +26,23 @@ import numpy as np
 
 from kinsreplay.errors import InputError, KinsError
 from kinsreplay.store._fixed_layout import ChunkMessages
-from kinsreplay.store.schemas import fixed_layout, message_to_dict
-from kinsreplay.store.writer import (
+from kinsreplay.store._format import (
     MAGIC,
     OP_CHANNEL,
     OP_CHUNK,
     OP_CHUNK_INDEX,
     OP_DATA_END,
     OP_FOOTER,
+    OP_MESSAGE,
     OP_MESSAGE_INDEX,
     OP_METADATA,
     OP_METADATA_INDEX,
     OP_SCHEMA,
     OP_STATISTICS,
+    FieldReader,
 )
+from kinsreplay.store.schemas import fixed_layout, message_to_dict
 
-OP_MESSAGE = 0x05
 FOOTER_RECORD_SIZE = 1 + 8 + 20
 _NO_INDEX = "no chunk index"
 
@@ -83,40 +84,6 @@ class _Chunk:
     mi_offsets: dict[int, int]
     mi_length: int
     raw: bool = False  # an uncompressed run of records outside chunks (unchunked files)
-
-
-class _Buf:
-    """Little-endian field reader over a bytes object."""
-
-    def __init__(self, data: bytes, pos: int = 0) -> None:
-        self.data = data
-        self.pos = pos
-
-    def u(self, fmt: str) -> int:
-        size = struct.calcsize(fmt)
-        if self.pos + size > len(self.data):
-            raise ValueError("record too short")
-        (v,) = struct.unpack_from("<" + fmt, self.data, self.pos)
-        self.pos += size
-        return v
-
-    def raw(self, n: int) -> bytes:
-        if self.pos + n > len(self.data):
-            raise ValueError("record too short")
-        v = self.data[self.pos : self.pos + n]
-        self.pos += n
-        return v
-
-    def s(self) -> str:
-        return self.raw(self.u("I")).decode()
-
-    def smap(self) -> dict[str, str]:
-        end = self.pos + self.u("I")
-        out = {}
-        while self.pos < end:
-            k = self.s()
-            out[k] = self.s()
-        return out
 
 
 class McapReader:
@@ -201,14 +168,14 @@ class McapReader:
         summary = self._f.read(footer_pos - summary_start)
         if summary_crc != 0 and zlib.crc32(tail[:25], zlib.crc32(summary)) != summary_crc:
             return "corrupted: summary CRC mismatch"
-        buf = _Buf(summary)
+        buf = FieldReader(summary)
         counts: dict[int, int] | None = None
         n_messages = 0
         try:
             while buf.pos < len(summary):
                 op = buf.u("B")
                 length = buf.u("Q")
-                body = _Buf(buf.raw(length))
+                body = FieldReader(buf.raw(length))
                 if op == OP_SCHEMA:
                     self._add_schema(body)
                 elif op == OP_CHANNEL:
@@ -245,14 +212,14 @@ class McapReader:
             self._counts = counts
         return None
 
-    def _add_schema(self, body: _Buf) -> None:
+    def _add_schema(self, body: FieldReader) -> None:
         sid = body.u("H")
         name = body.s()
         encoding = body.s()
         data = body.raw(body.u("I"))
         self.schemas[sid] = _Schema(sid, name, encoding, data)
 
-    def _add_channel(self, body: _Buf) -> None:
+    def _add_channel(self, body: FieldReader) -> None:
         cid = body.u("H")
         sid = body.u("H")
         topic = body.s()
@@ -287,7 +254,7 @@ class McapReader:
                 break
             try:
                 if op in (OP_SCHEMA, OP_CHANNEL):
-                    body = _Buf(self._f.read(length))
+                    body = FieldReader(self._f.read(length))
                     (self._add_schema if op == OP_SCHEMA else self._add_channel)(body)
                 elif op == OP_CHUNK:
                     start, cend = struct.unpack("<QQ", self._f.read(16))
@@ -330,7 +297,7 @@ class McapReader:
                 continue
             for op, body in cm.definitions:  # schemas and channels defined inside chunks
                 try:
-                    (self._add_schema if op == OP_SCHEMA else self._add_channel)(_Buf(body))
+                    (self._add_schema if op == OP_SCHEMA else self._add_channel)(FieldReader(body))
                 except (ValueError, UnicodeDecodeError, struct.error):
                     self.damage.append(f"unreadable {'schema' if op == OP_SCHEMA else 'channel'} record")
             ids, n = np.unique(cm.chans, return_counts=True)
@@ -378,7 +345,7 @@ class McapReader:
             if cm.status:
                 raise ValueError(f"bad record framing at byte {c.offset + cm.status - 1}")
             return cm
-        b = _Buf(rec)
+        b = FieldReader(rec)
         if b.u("B") != OP_CHUNK:
             raise ValueError("no chunk record at the indexed offset")
         length = b.u("Q")
@@ -750,7 +717,7 @@ class McapReader:
             self._f.seek(off)
             rec = self._f.read(length)
             try:
-                b = _Buf(rec)
+                b = FieldReader(rec)
                 if b.u("B") != OP_METADATA:
                     raise ValueError("not a metadata record")
                 b.u("Q")

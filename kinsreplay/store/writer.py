@@ -29,31 +29,30 @@ from kinsreplay.channels import _SCHEMA_MODULES, CHANNEL_SCHEMAS, message_class
 from kinsreplay.errors import KinsError
 from kinsreplay.fileio import atomic_output
 from kinsreplay.store._fixed_layout import OPCODE_MESSAGE, encode_messages, log_times_ns
+from kinsreplay.store._format import (
+    MAGIC,
+    OP_CHANNEL,
+    OP_CHUNK,
+    OP_CHUNK_INDEX,
+    OP_DATA_END,
+    OP_FOOTER,
+    OP_HEADER,
+    OP_MESSAGE_INDEX,
+    OP_METADATA,
+    OP_METADATA_INDEX,
+    OP_SCHEMA,
+    OP_STATISTICS,
+    OP_SUMMARY_OFFSET,
+    byte_array,
+    record,
+    string,
+    string_map,
+)
 from kinsreplay.store._records import check_times, coerce_records
 from kinsreplay.store.schemas import FixedLayout, file_descriptor_set, fixed_layout, message_to_dict
 
-MAGIC = b"\x89MCAP0\r\n"
-OP_HEADER, OP_FOOTER, OP_SCHEMA, OP_CHANNEL = 0x01, 0x02, 0x03, 0x04
-OP_CHUNK, OP_MESSAGE_INDEX, OP_CHUNK_INDEX = 0x06, 0x07, 0x08
-OP_STATISTICS, OP_METADATA, OP_METADATA_INDEX = 0x0B, 0x0C, 0x0D
-OP_SUMMARY_OFFSET, OP_DATA_END = 0x0E, 0x0F
-
 #: default chunk size, uncompressed bytes
 DEFAULT_CHUNK_SIZE = 4 * 1024 * 1024
-
-
-def _record(opcode: int, body: bytes) -> bytes:
-    return struct.pack("<BQ", opcode, len(body)) + body
-
-
-def _str(s: str) -> bytes:
-    b = s.encode()
-    return struct.pack("<I", len(b)) + b
-
-
-def _bytes_map(m: Mapping[str, str]) -> bytes:
-    body = b"".join(_str(k) + _str(v) for k, v in m.items())
-    return struct.pack("<I", len(body)) + body
 
 
 @dataclass
@@ -158,7 +157,7 @@ class McapWriter:
             self._ctx.__exit__(type(exc), exc, None)
             raise KinsError(f"{self.path}: cannot write: {exc.strerror}") from exc
         self._write(MAGIC)
-        self._write(_record(OP_HEADER, _str("") + _str(f"kins-replay {__version__}")))
+        self._write(record(OP_HEADER, string("") + string(f"kins-replay {__version__}")))
         for name, values in self._initial_metadata.items():
             self.add_metadata(name, values)
 
@@ -193,7 +192,9 @@ class McapWriter:
         if key not in self._schemas:
             sid = len(self._schemas) + 1
             self._schemas[key] = sid
-            rec = _record(OP_SCHEMA, struct.pack("<H", sid) + _str(name) + _str(encoding) + _str_bytes(data))
+            rec = record(
+                OP_SCHEMA, struct.pack("<H", sid) + string(name) + string(encoding) + byte_array(data)
+            )
             self._schema_records.append(rec)
             self._write(rec)
         return self._schemas[key]
@@ -228,9 +229,9 @@ class McapWriter:
             encoding, data = schema_data
         sid = self._schema_id(name, encoding, data)
         cid = len(self._channels) + 1
-        rec = _record(
+        rec = record(
             OP_CHANNEL,
-            struct.pack("<HH", cid, sid) + _str(topic) + _str(message_encoding) + _bytes_map({}),
+            struct.pack("<HH", cid, sid) + string(topic) + string(message_encoding) + string_map({}),
         )
         self._channel_records.append(rec)
         self._write(rec)
@@ -317,7 +318,7 @@ class McapWriter:
         bad = [k for k, v in values.items() if not isinstance(k, str) or not isinstance(v, str)]
         if bad:
             raise KinsError(f"metadata {name!r}: keys and values must be strings (bad: {bad})")
-        rec = _record(OP_METADATA, _str(name) + _bytes_map(values))
+        rec = record(OP_METADATA, string(name) + string_map(values))
         self._metadata_index.append((self._pos, len(rec), name))
         self._write(rec)
 
@@ -410,7 +411,7 @@ class McapWriter:
         end = max(int(t.max()) for t, _ in index.values())
         head = (
             struct.pack("<QQQI", start, end, len(data), crc)
-            + _str(self._compression)
+            + string(self._compression)
             + struct.pack("<Q", len(comp))
         )
         chunk_offset = self._pos
@@ -458,7 +459,7 @@ class McapWriter:
                     ch.pending, ch.pending_n = [], 0
                     self._flush_fixed(ch, allr, allt)
                 self._flush_raw(ch)
-            self._write(_record(OP_DATA_END, struct.pack("<I", self._crc)))
+            self._write(record(OP_DATA_END, struct.pack("<I", self._crc)))
             self._write_summary()
             assert self._f is not None
             self._f.close()
@@ -499,7 +500,7 @@ class McapWriter:
             + struct.pack("<I", len(counts))
             + counts
         )
-        group(OP_STATISTICS, [_record(OP_STATISTICS, stats)])
+        group(OP_STATISTICS, [record(OP_STATISTICS, stats)])
         chunk_records = []
         for c in self._chunks:
             mi = b"".join(struct.pack("<HQ", cid, off) for cid, off in c.mi_offsets.items())
@@ -508,26 +509,22 @@ class McapWriter:
                 + struct.pack("<I", len(mi))
                 + mi
                 + struct.pack("<Q", c.mi_length)
-                + _str(c.compression)
+                + string(c.compression)
                 + struct.pack("<QQ", c.compressed_size, c.uncompressed_size)
             )
-            chunk_records.append(_record(OP_CHUNK_INDEX, body))
+            chunk_records.append(record(OP_CHUNK_INDEX, body))
         group(OP_CHUNK_INDEX, chunk_records)
         group(
             OP_METADATA_INDEX,
             [
-                _record(OP_METADATA_INDEX, struct.pack("<QQ", off, ln) + _str(nm))
+                record(OP_METADATA_INDEX, struct.pack("<QQ", off, ln) + string(nm))
                 for off, ln, nm in self._metadata_index
             ],
         )
         summary_offset_start = self._pos
         for opcode, start, length in groups:
-            self._write(_record(OP_SUMMARY_OFFSET, struct.pack("<BQQ", opcode, start, length)))
+            self._write(record(OP_SUMMARY_OFFSET, struct.pack("<BQQ", opcode, start, length)))
         footer_head = struct.pack("<BQQQ", OP_FOOTER, 20, summary_start, summary_offset_start)
         summary_crc = zlib.crc32(footer_head, self._crc)
         self._write(footer_head + struct.pack("<I", summary_crc))
         self._write(MAGIC)
-
-
-def _str_bytes(data: bytes) -> bytes:
-    return struct.pack("<I", len(data)) + data
