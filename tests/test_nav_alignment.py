@@ -69,6 +69,11 @@ def test_wmm_declination_and_iron_correction() -> None:
     init = align_stationary(imu, mag, LAT, LON, H, cfg, date=date)
     assert _euler(init.q_nb)[2] == pytest.approx(truth_heading, abs=1e-9)
     assert init.method == "stationary-level+magnetic(declination WMM)"
+    assert init.declination_rad == pytest.approx(magnetic.declination(LAT, LON, H, date), abs=1e-12)
+    # the autonomous mode goes on with the alignment's declination (the recording's date)
+    from kinsreplay.nav.autonomous import AutonomousMode
+
+    assert AutonomousMode(cfg, init).declination_rad == init.declination_rad
     # without the hard-iron correction the heading is off by degrees
     init2 = align_stationary(imu, mag, LAT, LON, H, load_config(), date=date)
     assert abs(_euler(init2.q_nb)[2] - truth_heading) > math.radians(2.0)

@@ -121,8 +121,8 @@ def align_stationary(imu: np.ndarray, mag: np.ndarray | None, lat_rad: float, lo
         notes.append(f"mean specific force {np.linalg.norm(f_mean):.3f} m/s^2 differs from gravity "
                      f"{g:.3f} m/s^2 by more than 5%")
 
-    heading, how, heading_std = _heading(cfg, mag, t0, t[-1], roll, pitch, lat_rad, lon_rad, alt_m, date,
-                                         initial_heading_rad, notes)
+    heading, how, heading_std, mu = _heading(cfg, mag, t0, t[-1], roll, pitch, lat_rad, lon_rad, alt_m, date,
+                                             initial_heading_rad, notes)
     q_nb = euler_to_quat(roll, pitch, heading)
 
     b0 = np.zeros(3)
@@ -137,13 +137,13 @@ def align_stationary(imu: np.ndarray, mag: np.ndarray | None, lat_rad: float, lo
         time_s=t0, lat_rad=float(lat_rad), lon_rad=float(lon_rad), alt_m=float(alt_m),
         v_ned_mps=np.zeros(3), q_nb=q_nb, gyro_bias_rps=b0,
         method=f"stationary-level+{how}", stationary=still,
-        att_std_rad=np.array([level_std, level_std, heading_std]), notes=notes)
+        att_std_rad=np.array([level_std, level_std, heading_std]), notes=notes, declination_rad=mu)
 
 
 def _heading(cfg: dict[str, Any], mag: np.ndarray | None, t0: float, t1: float, roll: float, pitch: float,
              lat: float, lon: float, alt: float, date: Any, given: float | None,
-             notes: list[str]) -> tuple[float, str, float]:
-    """(true heading rad, how, 1-sigma rad) by the configured source."""
+             notes: list[str]) -> tuple[float, str, float, float]:
+    """(true heading rad, how, 1-sigma rad, declination rad or NaN) by the configured source."""
     source = cfg["heading_source"]
     if source not in ("auto", "magnetic", "configured", "reference"):
         raise ConfigError(f"alignment.heading_source must be auto, magnetic, configured or reference, "
@@ -162,7 +162,7 @@ def _heading(cfg: dict[str, Any], mag: np.ndarray | None, t0: float, t1: float, 
         if given is None or not math.isfinite(given):
             raise InputError("alignment.heading_source = 'reference' but no reference heading was given")
         return float(np.mod(given, 2 * math.pi)), ("reference-heading" if source == "reference"
-                                                    else "given-heading"), cfg_std
+                                                    else "given-heading"), cfg_std, math.nan
     if source == "magnetic" or (source == "auto" and mag_in is not None):
         if mag_in is None:
             raise InputError("/mag: no magnetometer samples in the alignment interval "
@@ -181,12 +181,13 @@ def _heading(cfg: dict[str, Any], mag: np.ndarray | None, t0: float, t1: float, 
             how = "magnetic(declination WMM)"
         notes.append(f"magnetic heading {math.degrees(psi_m):.2f} deg, "
                      f"declination {math.degrees(mu):.2f} deg")
-        return float(np.mod(psi_m + mu, 2 * math.pi)), how, math.radians(cfg["magnetic_heading_std_deg"])
+        return (float(np.mod(psi_m + mu, 2 * math.pi)), how, math.radians(cfg["magnetic_heading_std_deg"]),
+                mu)
     if not math.isfinite(configured):
         raise InputError("no magnetometer samples in the alignment interval and no initial heading: set "
                          "alignment.initial_heading_deg (or heading_source = 'reference')")
     notes.append(f"no magnetometer: heading {configured:.2f} deg from alignment.initial_heading_deg")
-    return float(np.mod(math.radians(configured), 2 * math.pi)), "configured-heading", cfg_std
+    return float(np.mod(math.radians(configured), 2 * math.pi)), "configured-heading", cfg_std, math.nan
 
 
 def first_reference_heading(reference: np.ndarray) -> float:

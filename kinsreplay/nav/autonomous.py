@@ -81,8 +81,8 @@ class AutonomousMode:
     """Autonomous navigation mode (implements :class:`kinsreplay.nav.interfaces.NavigationMode`).
 
     ``config``: the effective configuration; ``initial``: where navigation starts; ``date``:
-    the recording's date for the WMM declination (today if None) when
-    ``alignment.declination_deg`` is not set.
+    the recording's date for the WMM declination when ``alignment.declination_deg`` is not set
+    (if None: the declination the alignment used, ``initial.declination_rad``, else today).
     """
 
     name = "autonomous"
@@ -100,8 +100,13 @@ class AutonomousMode:
                 raise ConfigError(f"autonomous.{key} must be positive, got {ac[key]}")
         self.initial = initial
         mu0 = float(al["declination_deg"])
-        self.declination_rad = (math.radians(mu0) if math.isfinite(mu0)
-                                else declination(initial.lat_rad, initial.lon_rad, initial.alt_m, date))
+        mu_align = float(getattr(initial, "declination_rad", math.nan))
+        if math.isfinite(mu0):
+            self.declination_rad = math.radians(mu0)
+        elif math.isfinite(mu_align) and date is None:
+            self.declination_rad = mu_align            # the alignment's (WMM at the recording's date)
+        else:
+            self.declination_rad = declination(initial.lat_rad, initial.lon_rad, initial.alt_m, date)
         self.hard_iron = np.asarray(al["mag_hard_iron_t"], dtype=float)
         self.soft_iron = np.asarray(al["mag_soft_iron"], dtype=float).reshape(3, 3)
         p = np.zeros(N_PARAMS)

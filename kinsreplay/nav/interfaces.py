@@ -38,6 +38,7 @@ class InitialState:
     stationary: bool = True          # whether the alignment interval was in fact still
     att_std_rad: np.ndarray = field(default_factory=lambda: np.full(3, np.nan))  # roll, pitch, heading 1-sigma
     notes: list[str] = field(default_factory=list)
+    declination_rad: float = float("nan")  # magnetic declination used by the alignment (east +), rad
 
 
 @dataclass
