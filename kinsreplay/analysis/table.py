@@ -34,11 +34,12 @@ def stats_tables(stats: dict[str, Any]) -> list[Table]:
         err.add_row(name, *[_fmt(row.get(f)) for f in _FIGURES])
     tables = [err]
     if stats.get("outages"):
-        out = Table(title="GNSS outages")
+        out = Table(title="GNSS outages (max |error| inside; recovery after the end)")
         cols = ("start_s", "duration_s", "max_horizontal_m", "max_roll_deg", "max_pitch_deg",
                 "max_heading_deg", "position_recovery_s", "attitude_recovery_s")
-        for c in cols:
-            out.add_column(c, justify="right")
+        heads = ("start s", "dur s", "horiz m", "roll °", "pitch °", "head °", "pos rec s", "att rec s")
+        for h in heads:
+            out.add_column(h, justify="right")
         for o in stats["outages"]:
             out.add_row(*[_fmt(o.get(c)) for c in cols])
         tables.append(out)
