@@ -158,3 +158,34 @@ def test_utc_fields_round_hundredths() -> None:
     assert nmea.checksum("GPGGA,123519,4807.038,N,01131.000,E,1,08,0.9,545.4,M,46.9,M,,") == "47"
     assert float(pynmea2.parse(nmea.hdt("GP", 361.5), check=True).heading) == 1.5
     assert math.isclose(nmea.course_deg(-1.0, 0.0), 180.0)
+
+
+def test_raw_files_import_end_to_end(tmp_path: Path, drive_rec) -> None:
+    """The raw files read back through ``kins-replay import`` give the simulated channels."""
+    write_raw_files(drive_rec, tmp_path)
+    out = tmp_path / "imported.mcap"
+    args = ["import", "csv", "--imu", str(tmp_path / "imu.csv"), "--gnss", str(tmp_path / "gnss.csv"),
+            "--air", str(tmp_path / "air.csv"), "--mag", str(tmp_path / "mag.csv"),
+            "--reference", str(tmp_path / "ref.csv"), "-o", str(out)]
+    res = CliRunner().invoke(app, args)
+    assert res.exit_code == 0, res.output
+    nm = tmp_path / "nmea.mcap"
+    res = CliRunner().invoke(app, ["import", "nmea", str(tmp_path / "ref.nmea"), "--role", "reference",
+                                   "-o", str(nm)])
+    assert res.exit_code == 0, res.output
+    ch = drive_rec.channels
+    with McapReader(out) as r:
+        imu, gnss, air, ref = r.read(IMU), r.read(GNSS), r.read(AIR), r.read(REFERENCE)
+    assert imu.size == ch[IMU].size and gnss.size == ch[GNSS].size
+    np.testing.assert_allclose(imu["gyro_z"], ch[IMU]["gyro_z"], atol=1e-12)
+    np.testing.assert_allclose(imu["acc_x"], ch[IMU]["acc_x"], atol=1e-9)
+    np.testing.assert_allclose(gnss["lat_rad"], ch[GNSS]["lat_rad"], atol=1e-12)
+    np.testing.assert_allclose(air["p_static_pa"], ch[AIR]["p_static_pa"], atol=1e-4)
+    np.testing.assert_allclose(ref["heading_rad"], ch[REFERENCE]["heading_rad"], atol=1e-7)
+    with McapReader(nm) as r:
+        ref_n = r.read(REFERENCE)
+    assert ref_n.size == ch[REFERENCE].size
+    np.testing.assert_allclose(ref_n["time_s"], ch[REFERENCE]["time_s"], atol=1e-6)
+    np.testing.assert_allclose(ref_n["alt_m"], ch[REFERENCE]["alt_m"], atol=1e-3)
+    np.testing.assert_allclose(ref_n["roll_rad"], ch[REFERENCE]["roll_rad"], atol=1e-4)
+    np.testing.assert_allclose(ref_n["lat_rad"], ch[REFERENCE]["lat_rad"], atol=1e-10)
