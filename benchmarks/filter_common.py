@@ -62,7 +62,7 @@ def initial_state(rec: Any, config: dict[str, Any], window_s: float = 100.0) -> 
         mag = mag[mag["time_s"] <= t0 + window_s] if mag is not None else None
         tr = truth[0]
         init = align_stationary(imu[sel], mag, float(tr["lat_rad"]), float(tr["lon_rad"]), float(tr["alt_m"]),
-                                config)
+                                config, date=rec.start_utc)
         return init, f"B's align_stationary over the first {window_s:g} s ({init.method})"
     k = int(np.searchsorted(truth["time_s"], t0 + window_s))
     tr = truth[k]

@@ -39,7 +39,13 @@ from kinsreplay.nav._strapdown_kernels import strapdown_step
 from kinsreplay.nav.attitude import quat_to_euler
 from kinsreplay.nav.earth import gravity
 from kinsreplay.nav.init_motion import heading_reset
-from kinsreplay.nav.kalman import discretize, propagate, scalar_update
+from kinsreplay.nav.kalman import (
+    discretize_diag,
+    propagate,
+    scalar_update,
+    solve_spd_small,
+    sparse_left_multiply,
+)
 from kinsreplay.nav.measurements import (
     SRC_AIR_VEL,
     SRC_BARO,
@@ -121,7 +127,12 @@ M_N_REJ_OTHER = 25
 M_LAST_OMEGA = 26  # 26, 27, 28
 M_AIR_SEEN = 30
 M_T_LAST_STORE = 31
-N_MISC = 32
+M_GRAVITY = 17
+M_AIR_T = 32
+M_AIR_TAS = 33
+M_AIR_H = 34
+M_AIR_USED = 35
+N_MISC = 40
 
 SOL_COLS = 21  # time, lat, lon, h, v(3), roll, pitch, heading, pos std(3), vel std(3), att std(3), mode, used
 INN_COLS = 8   # time, source, dim, nis, rejected, r0, r1, r2
@@ -140,17 +151,20 @@ def _propagate(nav, P, Phi_acc, misc, cfg, active):
         if active[i] == 0.0:
             F[i, :] = 0.0
             F[:, i] = 0.0
-    Qc = np.zeros((N_STATES, N_STATES))
+    qc = np.empty(N_STATES)
     for i in range(3):
-        Qc[POS + i, POS + i] = cfg[C_Q_POS] * active[POS + i]
-        Qc[VEL + i, VEL + i] = cfg[C_Q_VEL] * active[VEL + i]
-        Qc[ATT + i, ATT + i] = cfg[C_Q_ATT] * active[ATT + i]
-        Qc[BG + i, BG + i] = cfg[C_Q_BG] * active[BG + i]
-        Qc[BA + i, BA + i] = cfg[C_Q_BA] * active[BA + i]
-    Phi, Qd = discretize(F, Qc, dt)
+        qc[POS + i] = cfg[C_Q_POS] * active[POS + i]
+        qc[VEL + i] = cfg[C_Q_VEL] * active[VEL + i]
+        qc[ATT + i] = cfg[C_Q_ATT] * active[ATT + i]
+        qc[BG + i] = cfg[C_Q_BG] * active[BG + i]
+        qc[BA + i] = cfg[C_Q_BA] * active[BA + i]
+    Phi, Qd = discretize_diag(F, qc, dt)
+    misc[M_GRAVITY] = gravity(nav[7], nav[9])
     propagate(P, Phi, Qd)
     if cfg[C_SMOOTH] != 0.0:
-        Phi_acc[:, :] = Phi @ Phi_acc
+        T = np.empty((N_STATES, N_STATES))
+        sparse_left_multiply(Phi, Phi_acc, T)
+        Phi_acc[:, :] = T
     misc[M_DT_ACC] = 0.0
     for i in range(3):
         misc[M_FSUM + i] = 0.0
@@ -181,10 +195,25 @@ def _update(t, src, m, y, H, r, x, P, active, gates, cfg, misc, gated, inn, n_in
         Hk[a] = H[rows[a]]
         yk[a] = y[rows[a]] - Hk[a] @ x   # innovation against the current (not yet fed back) estimate
         rk[a] = r[rows[a]]
-    S = Hk @ P @ Hk.T
+    PHt = np.zeros((N_STATES, k))
     for a in range(k):
+        for j in range(N_STATES):
+            hj = Hk[a, j]
+            if hj != 0.0:
+                for i in range(N_STATES):
+                    PHt[i, a] += P[i, j] * hj
+    S = np.empty((k, k))
+    for a in range(k):
+        for b in range(k):
+            v = 0.0
+            for i in range(N_STATES):
+                v += Hk[a, i] * PHt[i, b]
+            S[a, b] = v
         S[a, a] += rk[a]
-    nis = float(yk @ np.linalg.solve(S, yk))
+    sol = solve_spd_small(S, yk)
+    nis = 0.0
+    for a in range(k):
+        nis += yk[a] * sol[a]
     rejected = False
     if gated and cfg[C_GATING] != 0.0 and nis > gates[k]:
         if misc[M_STREAK] >= cfg[C_MAX_STREAK] and src <= SRC_GNSS_VEL:
@@ -215,8 +244,10 @@ def _update(t, src, m, y, H, r, x, P, active, gates, cfg, misc, gated, inn, n_in
         return False, n_inn, n_ev
     x0 = x.copy()
     for a in range(k):
-        nu = yk[a] - Hk[a] @ (x - x0)
-        scalar_update(x, P, Hk[a].copy(), rk[a], nu)
+        nu = yk[a]
+        for j in range(N_STATES):
+            nu -= Hk[a, j] * (x[j] - x0[j])
+        scalar_update(x, P, Hk[a], rk[a], nu)
     return True, n_inn, n_ev
 
 
@@ -284,21 +315,30 @@ def filter_block(t, dt, gyro, acc, gnss, air, nav, prev, P, bias, active, misc, 
         # stillness: angular rate and specific-force magnitude both close to rest
         wn = math.sqrt(omega[0] ** 2 + omega[1] ** 2 + omega[2] ** 2)
         fn = math.sqrt(acc[k, 0] ** 2 + acc[k, 1] ** 2 + acc[k, 2] ** 2)
-        g = gravity(nav[7], nav[9]) if not math.isnan(nav[7]) else 9.81
-        if wn < cfg[C_STILL_GYRO] and abs(fn - g) < cfg[C_STILL_ACC]:
+        if wn < cfg[C_STILL_GYRO] and abs(fn - misc[M_GRAVITY]) < cfg[C_STILL_ACC]:
             misc[M_STILL_TIMER] += dtk
         else:
             misc[M_STILL_TIMER] = 0.0
         used = 0.0
         updated = False
         gnss_due = ig < ng and gnss[ig, 0] <= tk
-        air_due = (misc[M_MODE] == 1.0 and ia < na and air[ia, 0] <= tk
-                   and tk - misc[M_T_LAST_AIR] >= cfg[C_AIR_DT] - 1e-9)
-        aux_due = (tk - misc[M_T_LAST_AUX] >= cfg[C_AUX_DT] - 1e-9
+        # the air, auxiliary and smoother-storage ticks ride on the regular propagation ticks
+        # (so they add no propagation of their own); GNSS epochs force one
+        prop_due = misc[M_DT_ACC] >= cfg[C_PROP_DT] - 1e-9
+        half = 0.5 * cfg[C_PROP_DT]
+        # the newest air-data record up to t_k (used at most once, within 0.2 s of t_k)
+        while ia < na and air[ia, 0] <= tk:
+            misc[M_AIR_T] = air[ia, 0]
+            misc[M_AIR_TAS] = air[ia, 1]
+            misc[M_AIR_H] = air[ia, 2]
+            ia += 1
+        air_due = (prop_due and misc[M_MODE] == 1.0 and misc[M_AIR_T] > misc[M_AIR_USED]
+                   and tk - misc[M_AIR_T] < 0.2 and tk - misc[M_T_LAST_AIR] >= cfg[C_AIR_DT] - half)
+        aux_due = (prop_due and tk - misc[M_T_LAST_AUX] >= cfg[C_AUX_DT] - half
                    and (cfg[C_NHC] != 0.0 or cfg[C_ZUPT] != 0.0))
-        store_due = cfg[C_SMOOTH] != 0.0 and tk - misc[M_T_LAST_STORE] >= cfg[C_SM_DT] - 1e-9
+        store_due = prop_due and cfg[C_SMOOTH] != 0.0 and tk - misc[M_T_LAST_STORE] >= cfg[C_SM_DT] - half
         due = gnss_due or air_due or aux_due or store_due
-        if misc[M_DT_ACC] >= cfg[C_PROP_DT] - 1e-9 or due:
+        if prop_due or gnss_due:
             _propagate(nav, P, Phi_acc, misc, cfg, active)
         if cfg[C_SMOOTH] != 0.0 and due:
             P_minus[:, :] = P
@@ -372,30 +412,29 @@ def filter_block(t, dt, gyro, acc, gnss, air, nav, prev, P, bias, active, misc, 
                     n_ev = _switch(tg, 2.0, misc, ev, n_ev)
             ig += 1
         # ---- air velocity and barometric height (baro-inertial mode)
-        while ia < na and air[ia, 0] <= tk:
-            if misc[M_MODE] == 1.0 and tk - misc[M_T_LAST_AIR] >= cfg[C_AIR_DT] - 1e-9 \
-                    and not math.isnan(nav[7]):
-                misc[M_T_LAST_AIR] = tk
-                if air[ia, 1] >= cfg[C_MIN_TAS]:
-                    m = air_velocity(nav, air[ia, 1], cfg[C_AIR_STD], y, H, r)
-                    if m > 0:
-                        ok, n_inn, n_ev = _update(air[ia, 0], SRC_AIR_VEL, m, y, H, r, x, P, active, gates,
-                                                  cfg, misc, True, inn, n_inn, ev, n_ev)
-                        if ok:
-                            misc[M_N_AIR] += 1.0
-                            updated = True
-                        else:
-                            misc[M_N_REJ_AIR] += 1.0
-                m = baro_altitude(nav, air[ia, 2], cfg[C_BARO_STD], y, H, r)
+        if air_due and not math.isnan(nav[7]):
+            misc[M_T_LAST_AIR] = tk
+            misc[M_AIR_USED] = misc[M_AIR_T]
+            ta = misc[M_AIR_T]
+            if misc[M_AIR_TAS] >= cfg[C_MIN_TAS]:
+                m = air_velocity(nav, misc[M_AIR_TAS], cfg[C_AIR_STD], y, H, r)
                 if m > 0:
-                    ok, n_inn, n_ev = _update(air[ia, 0], SRC_BARO, m, y, H, r, x, P, active, gates,
+                    ok, n_inn, n_ev = _update(ta, SRC_AIR_VEL, m, y, H, r, x, P, active, gates,
                                               cfg, misc, True, inn, n_inn, ev, n_ev)
                     if ok:
-                        misc[M_N_BARO] += 1.0
+                        misc[M_N_AIR] += 1.0
                         updated = True
                     else:
-                        misc[M_N_REJ_OTHER] += 1.0
-            ia += 1
+                        misc[M_N_REJ_AIR] += 1.0
+            m = baro_altitude(nav, misc[M_AIR_H], cfg[C_BARO_STD], y, H, r)
+            if m > 0:
+                ok, n_inn, n_ev = _update(ta, SRC_BARO, m, y, H, r, x, P, active, gates,
+                                          cfg, misc, True, inn, n_inn, ev, n_ev)
+                if ok:
+                    misc[M_N_BARO] += 1.0
+                    updated = True
+                else:
+                    misc[M_N_REJ_OTHER] += 1.0
         # ---- non-holonomic constraint and zero-velocity update
         if aux_due and not math.isnan(nav[7]):
             misc[M_T_LAST_AUX] = tk

@@ -51,6 +51,36 @@ def _finite(a: Any) -> np.ndarray:
     return np.asarray(a, dtype=float)
 
 
+def _pack(topic: str, floats: np.ndarray, uints: np.ndarray | None, n_uint: int) -> np.ndarray:
+    """Structured records of ``topic`` from float columns (its leading float64 fields, in order)
+    and uint32 columns (its trailing fields; missing trailing columns are 0), by one byte copy
+    per part instead of one strided copy per field."""
+    dtype = channels.channel_dtype(topic)
+    n = floats.shape[0]
+    nf = floats.shape[1]
+    names = dtype.names
+    assert all(dtype[f] == np.float64 and dtype.fields[f][1] == 8 * i for i, f in enumerate(names[:nf]))
+    out = np.zeros(n, dtype)
+    raw = out.view(np.uint8).reshape(n, dtype.itemsize)
+    raw[:, :8 * nf] = np.ascontiguousarray(floats, dtype="<f8").view(np.uint8).reshape(n, 8 * nf)
+    if n_uint:
+        assert len(names) == nf + n_uint and dtype.itemsize == 8 * nf + 4 * n_uint
+        u = np.zeros((n, n_uint), dtype="<u4")
+        if uints is not None:
+            u[:, :uints.shape[1]] = uints
+        raw[:, 8 * nf:] = u.view(np.uint8).reshape(n, 4 * n_uint)
+    return out
+
+
+def _pack_innovations(inn: np.ndarray) -> np.ndarray:
+    ir = np.zeros(inn.shape[0], channels.channel_dtype(channels.NAV_INNOVATION))
+    for col, f in ((0, "time_s"), (3, "nis"), (5, "r0"), (6, "r1"), (7, "r2")):
+        ir[f] = inn[:, col]
+    for col, f in ((1, "source"), (2, "dim"), (4, "rejected")):
+        ir[f] = inn[:, col].astype(np.uint32)
+    return ir
+
+
 class FusionMode:
     """One Kalman-filter mode run block by block (see the subclasses for the public API)."""
 
@@ -161,6 +191,9 @@ class FusionMode:
         self.misc = np.zeros(K.N_MISC)
         self.misc[K.M_T_LAST_GNSS] = initial.time_s
         self.misc[K.M_MODE] = normal_mode
+        self.misc[K.M_GRAVITY] = 9.80665
+        self.misc[K.M_AIR_T] = -1e300
+        self.misc[K.M_AIR_USED] = -1e300
         self.misc[K.M_T_LAST_AIR] = -1e300
         self.misc[K.M_T_LAST_AUX] = -1e300
         self.misc[K.M_T_LAST_STORE] = -1e300
@@ -253,30 +286,10 @@ class FusionMode:
                            events=self._events(ev[:counts[2]]))
 
     def _records(self, sol: np.ndarray, inn: np.ndarray, bias: np.ndarray) -> dict[str, np.ndarray]:
-        out = channels.empty_records(channels.NAV_SOLUTION, sol.shape[0])
-        for i, f in enumerate(SOLUTION_FIELDS):
-            out[f] = sol[:, i]
-        out["mode"] = sol[:, 19].astype(np.uint32)
-        out["gnss_used"] = sol[:, 20].astype(np.uint32)
-        out["in_outage"] = 0
-        records = {channels.NAV_SOLUTION: out}
-        ir = channels.empty_records(channels.NAV_INNOVATION, inn.shape[0])
-        ir["time_s"] = inn[:, 0]
-        ir["source"] = inn[:, 1].astype(np.uint32)
-        ir["dim"] = inn[:, 2].astype(np.uint32)
-        ir["nis"] = inn[:, 3]
-        ir["rejected"] = inn[:, 4].astype(np.uint32)
-        ir["r0"] = inn[:, 5]
-        ir["r1"] = inn[:, 6]
-        ir["r2"] = inn[:, 7]
-        records[channels.NAV_INNOVATION] = ir
+        records = {channels.NAV_SOLUTION: _pack(channels.NAV_SOLUTION, sol[:, :19], sol[:, 19:21], 3)}
+        records[channels.NAV_INNOVATION] = _pack_innovations(inn)
         if self.estimator == "full":
-            br = channels.empty_records(channels.NAV_SENSOR_BIAS, bias.shape[0])
-            for i, f in enumerate(("time_s", "gyro_bias_x", "gyro_bias_y", "gyro_bias_z", "acc_bias_x",
-                                   "acc_bias_y", "acc_bias_z", "gyro_bias_std_x", "gyro_bias_std_y",
-                                   "gyro_bias_std_z", "acc_bias_std_x", "acc_bias_std_y", "acc_bias_std_z")):
-                br[f] = bias[:, i]
-            records[channels.NAV_SENSOR_BIAS] = br
+            records[channels.NAV_SENSOR_BIAS] = _pack(channels.NAV_SENSOR_BIAS, bias, None, 0)
         return records
 
     def _events(self, ev: np.ndarray) -> list[tuple[float, str, str]]:

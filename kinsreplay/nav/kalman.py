@@ -42,18 +42,73 @@ def symmetrize(P: np.ndarray) -> None:
 
 
 @njit(cache=True)
+def sparse_left_multiply(A: np.ndarray, B: np.ndarray, out: np.ndarray) -> None:
+    """``out = A @ B`` skipping the zero entries of ``A`` (error-state transition matrices are
+    about 60 % zeros); ``out`` must not alias ``B``."""
+    n, m = A.shape[0], B.shape[1]
+    for i in range(n):
+        for j in range(m):
+            out[i, j] = 0.0
+        for k in range(A.shape[1]):
+            a = A[i, k]
+            if a != 0.0:
+                for j in range(m):
+                    out[i, j] += a * B[k, j]
+
+
+@njit(cache=True)
 def discretize(F: np.ndarray, Qc: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
     """Transition matrix and process noise of ``x' = F x + w``, E[w w^T] = Qc delta(t).
 
     Second-order Taylor transition ``Phi = I + F dt + (F dt)^2/2`` and trapezoidal noise
     ``Qd = (Phi Qc Phi^T + Qc) dt / 2``.  ``Qc`` is the spectral density (units of the state
-    squared per second).  Returns ``(Phi, Qd)``.
+    squared per second).  Returns ``(Phi, Qd)``.  Products skip the zeros of F and Phi.
     """
     n = F.shape[0]
     Fdt = F * dt
-    Phi = np.eye(n) + Fdt + 0.5 * (Fdt @ Fdt)
-    Qd = 0.5 * dt * (Phi @ Qc @ np.ascontiguousarray(Phi.T) + Qc)
+    F2 = np.empty((n, n))
+    sparse_left_multiply(Fdt, Fdt, F2)
+    Phi = np.eye(n) + Fdt + 0.5 * F2
+    T = np.empty((n, n))
+    sparse_left_multiply(Phi, Qc, T)
+    Qd = np.empty((n, n))
+    sparse_left_multiply(Phi, np.ascontiguousarray(T.T), Qd)   # Phi (Phi Qc)^T = Phi Qc Phi^T (Qc symmetric)
+    for i in range(n):
+        for j in range(n):
+            Qd[i, j] = 0.5 * dt * (Qd[i, j] + Qc[i, j])
     symmetrize(Qd)
+    return Phi, Qd
+
+
+@njit(cache=True)
+def discretize_diag(F: np.ndarray, qc: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`discretize` for a diagonal spectral density ``Qc = diag(qc)`` (the filters' case):
+    the same ``Phi`` and ``Qd``, computed with the zeros of F and Qc skipped."""
+    n = F.shape[0]
+    Fdt = F * dt
+    F2 = np.empty((n, n))
+    sparse_left_multiply(Fdt, Fdt, F2)
+    Phi = np.empty((n, n))
+    for i in range(n):
+        for j in range(n):
+            Phi[i, j] = Fdt[i, j] + 0.5 * F2[i, j]
+        Phi[i, i] += 1.0
+    Qd = np.zeros((n, n))
+    for k in range(n):
+        q = qc[k]
+        if q == 0.0:
+            continue
+        for i in range(n):
+            a = Phi[i, k]
+            if a == 0.0:
+                continue
+            aq = a * q
+            for j in range(n):
+                Qd[i, j] += aq * Phi[j, k]
+    for i in range(n):
+        for j in range(n):
+            Qd[i, j] *= 0.5 * dt
+        Qd[i, i] += 0.5 * dt * qc[i]
     return Phi, Qd
 
 
@@ -78,8 +133,15 @@ def van_loan(F: np.ndarray, Qc: np.ndarray, dt: float) -> tuple[np.ndarray, np.n
 
 @njit(cache=True)
 def propagate(P: np.ndarray, Phi: np.ndarray, Qd: np.ndarray) -> None:
-    """Covariance prediction ``P <- Phi P Phi^T + Qd`` in place (symmetrised)."""
-    P[:, :] = Phi @ np.ascontiguousarray(P) @ np.ascontiguousarray(Phi.T) + Qd
+    """Covariance prediction ``P <- Phi P Phi^T + Qd`` in place (symmetrised; skips Phi's zeros)."""
+    n = P.shape[0]
+    T = np.empty((n, n))
+    sparse_left_multiply(Phi, P, T)                 # Phi P
+    U = np.empty((n, n))
+    sparse_left_multiply(Phi, np.ascontiguousarray(T.T), U)   # Phi (Phi P)^T = Phi P Phi^T
+    for i in range(n):
+        for j in range(n):
+            P[i, j] = U[i, j] + Qd[i, j]
     symmetrize(P)
 
 
@@ -115,21 +177,61 @@ def scalar_update(x: np.ndarray, P: np.ndarray, h: np.ndarray, r: float, nu: flo
     ``h`` is the (n,) measurement row, ``r`` its noise variance, ``nu`` the innovation
     ``z - h x``.  Returns the scalar NIS ``nu^2 / (h P h^T + r)``.  With ``Ph = P h``,
     ``s = h P h^T + r`` and ``k = Ph / s``, the Joseph form reduces to
-    ``P - k Ph^T - Ph k^T + s k k^T`` (equal to it for any k, exact for this one).
+    ``P - k Ph^T - Ph k^T + s k k^T`` (equal to it for any k, exact for this one); it is
+    evaluated on the upper triangle and mirrored, so P stays exactly symmetric.
     """
     n = P.shape[0]
-    Ph = P @ h
-    s = h @ Ph + r
+    Ph = np.zeros(n)
+    for j in range(n):
+        hj = h[j]
+        if hj != 0.0:
+            for i in range(n):
+                Ph[i] += P[i, j] * hj
+    s = r
+    for j in range(n):
+        s += h[j] * Ph[j]
     if s <= 0.0:
         return np.inf
     k = Ph / s
     for i in range(n):
         x[i] += k[i] * nu
     for i in range(n):
-        for j in range(n):
-            P[i, j] = P[i, j] - k[i] * Ph[j] - Ph[i] * k[j] + s * k[i] * k[j]
-    symmetrize(P)
+        ki = k[i]
+        pi = Ph[i]
+        for j in range(i, n):
+            v = P[i, j] - ki * Ph[j] - pi * k[j] + s * ki * k[j]
+            P[i, j] = v
+            P[j, i] = v
     return nu * nu / s
+
+
+@njit(cache=True)
+def solve_spd_small(S: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``S^-1 b`` for a small symmetric positive-definite S (Cholesky, no LAPACK call)."""
+    m = S.shape[0]
+    L = np.zeros((m, m))
+    for i in range(m):
+        for j in range(i + 1):
+            v = S[i, j]
+            for k in range(j):
+                v -= L[i, k] * L[j, k]
+            if i == j:
+                L[i, i] = np.sqrt(v) if v > 0.0 else 1e-300
+            else:
+                L[i, j] = v / L[j, j]
+    z = np.empty(m)
+    for i in range(m):
+        v = b[i]
+        for k in range(i):
+            v -= L[i, k] * z[k]
+        z[i] = v / L[i, i]
+    out = np.empty(m)
+    for i in range(m - 1, -1, -1):
+        v = z[i]
+        for k in range(i + 1, m):
+            v -= L[k, i] * out[k]
+        out[i] = v / L[i, i]
+    return out
 
 
 @njit(cache=True)
