@@ -161,6 +161,8 @@ def test_strict_leaves_no_output(tmp_path):
 def test_ulog_gins_ros2_through_the_cli(tmp_path):
     res = _run("ulog", PX4, "-o", tmp_path / "px4.mcap")
     assert res.exit_code == 0, res.output
+    assert _run("ulog", PX4, "-o", tmp_path / "px4b.mcap").exit_code == 0
+    assert (tmp_path / "px4.mcap").read_bytes() == (tmp_path / "px4b.mcap").read_bytes()
     with McapReader(tmp_path / "px4.mcap") as r:
         assert r.topics()["/imu"].count == 1298
         assert r.metadata()["reference"]["kind"] == "onboard-estimate"

@@ -139,7 +139,7 @@ def test_csv_import_replay_export_round_trip(sim):
         str(imported),
     ]
     assert runner.invoke(app, args).exit_code == 0
-    res = runner.invoke(app, ["replay", str(imported), "--mode", "ins-gnss", "-o", str(out)])
+    res = runner.invoke(app, ["replay", str(imported), "--mode", "autonomous", "-o", str(out)])
     if res.exit_code != 0:
         pytest.skip(f"replay not available: {res.exception}")
     res = runner.invoke(app, ["export", str(out), "--csv", str(table)])
