@@ -161,3 +161,32 @@ def test_segment_accumulator_blockwise_equals_direct_means() -> None:
         np.testing.assert_allclose(g["u"], u[ok].mean(axis=0), rtol=1e-12, atol=1e-15)
         np.testing.assert_allclose(g["f"], f[ok].mean(axis=0), rtol=1e-13)
         np.testing.assert_allclose(g["u_std"], u[ok].std(axis=0), rtol=1e-7)
+
+
+def test_raw_files_import_and_segments_file(tmp_path: Path) -> None:
+    runner = CliRunner()
+    raw = tmp_path / "raw"
+    raw.mkdir()
+    res = runner.invoke(app, ["simulate", "gyro-calibration", "-o", str(tmp_path / "c.mcap"), "--quick",
+                              "--raw-dir", str(raw)])
+    assert res.exit_code == 0, res.output
+    assert (raw / "imu.csv").exists() and (raw / "segments.json").exists()
+    res = runner.invoke(app, ["import", "csv", "--imu", str(raw / "imu.csv"), "-o", str(tmp_path / "i.mcap")])
+    assert res.exit_code == 0, res.output
+    res = runner.invoke(app, ["calibrate", "gyro", str(tmp_path / "i.mcap"), "-o", str(tmp_path / "x.toml")])
+    # (CliRunner calls the Typer app, not main(): the one-line KinsError is the exception)
+    assert isinstance(res.exception, InputError) and "give the log with --segments" in str(res.exception)
+    for src, out in ((["--segments", str(raw / "segments.json")], "i.toml"), ([], "c.toml")):
+        mcap = "i.mcap" if src else "c.mcap"
+        res = runner.invoke(app, ["calibrate", "gyro", str(tmp_path / mcap), "-o", str(tmp_path / out), *src])
+        assert res.exit_code == 0, res.output
+    a, b = load_gyro_calibration(tmp_path / "c.toml"), load_gyro_calibration(tmp_path / "i.toml")
+    for x, y in zip(a.axes, b.axes, strict=True):
+        # the CSV holds 12 significant digits: the tables agree to ~1e-9 deg/h and 1e-12
+        np.testing.assert_allclose(x.bias_rps, y.bias_rps, atol=1e-6 * DPH)
+        np.testing.assert_allclose(x.scale_pos, y.scale_pos, atol=1e-10)
+        np.testing.assert_allclose(x.scale_neg, y.scale_neg, atol=1e-10)
+    (raw / "bad.json").write_text('[{"axis": "x"}]')
+    res = runner.invoke(app, ["calibrate", "gyro", str(tmp_path / "i.mcap"), "-o", str(tmp_path / "y.toml"),
+                              "--segments", str(raw / "bad.json")])
+    assert isinstance(res.exception, InputError) and "segment 0 lacks 'kind'" in str(res.exception)

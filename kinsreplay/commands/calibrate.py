@@ -19,6 +19,8 @@ def gyro(
     rates: str | None = typer.Option(None, "--rates", help="Rate grid in deg/s, comma-separated "
                                      "(default: the table-rate magnitudes)."),
     settle_s: float = typer.Option(1.0, "--settle", help="Seconds trimmed at both ends of each segment."),
+    segments_file: Path | None = typer.Option(None, "--segments", help="The rate-table log as a JSON file "
+                                              "(instead of the recording's 'gyro_calibration' metadata)."),
     json_out: bool = typer.Option(False, "--json", help="Print the residual report as JSON on stdout."),
 ) -> None:
     """Least-squares fit of bias c(f) and scale factors mk(f, rate, sign) per gyro axis."""
@@ -37,21 +39,31 @@ def gyro(
         except ValueError:
             raise InputError(f"--rates: not a comma-separated list of numbers: {rates!r}") from None
     with McapReader(recording) as reader:
-        meta = reader.metadata()
-        if METADATA_NAME not in meta or "segments" not in meta[METADATA_NAME]:
-            raise InputError(f"{recording}: no '{METADATA_NAME}' metadata with the rate-table segments "
-                             f"(metadata present: {', '.join(sorted(meta)) or 'none'})")
+        if segments_file is not None:
+            source = str(segments_file)
+            try:
+                text = segments_file.read_text()
+            except OSError as exc:
+                raise InputError(f"{segments_file}: cannot read the segment log: {exc}") from None
+        else:
+            meta = reader.metadata()
+            source = f"{recording} metadata '{METADATA_NAME}'"
+            if METADATA_NAME not in meta or "segments" not in meta[METADATA_NAME]:
+                raise InputError(f"{recording}: no '{METADATA_NAME}' metadata with the rate-table segments "
+                                 f"(metadata present: {', '.join(sorted(meta)) or 'none'}); "
+                                 "give the log with --segments")
+            text = meta[METADATA_NAME]["segments"]
         try:
-            segments = json.loads(meta[METADATA_NAME]["segments"])
+            segments = json.loads(text)
         except json.JSONDecodeError as exc:
-            raise InputError(f"{recording}: '{METADATA_NAME}' segments are not valid JSON: {exc}") from None
+            raise InputError(f"{source}: the segment log is not valid JSON: {exc}") from None
         if not isinstance(segments, list) or not all(isinstance(s, dict) for s in segments):
-            raise InputError(f"{recording}: '{METADATA_NAME}' segments must be a JSON list of objects")
+            raise InputError(f"{source}: the segment log must be a JSON list of objects")
         keys = ("axis", "kind", "t0_s", "t1_s", "temp_c", "table_rate_rps", "true_rate_rps")
         for i, seg in enumerate(segments):
             missing = [k for k in keys if k not in seg]
             if missing:
-                raise InputError(f"{recording}: '{METADATA_NAME}' segment {i} lacks '{missing[0]}'")
+                raise InputError(f"{source}: segment {i} lacks '{missing[0]}'")
         acc = SegmentAccumulator(segments, settle_s)
         n = 0
         for _, _, block in reader.iter_blocks([IMU], block_s=60.0):

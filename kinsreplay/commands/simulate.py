@@ -18,12 +18,15 @@ def gyro_calibration(
     config: Path | None = typer.Option(None, "--config", help="User TOML merged over the defaults "
                                        "(sensors.gyro: the gyro error model)."),
     quick: bool = typer.Option(False, "--quick", help="A short session: 3 temperatures, 2 rates."),
+    raw_dir: Path | None = typer.Option(None, "--raw-dir", help="Also write imu.csv (the importer's "
+                                        "format) and segments.json (the rate-table log) into this folder."),
 ) -> None:
     """A rate-table calibration session of the wave gyros at several temperatures (-55..+60 degC)."""
     import numpy as np
 
     from kinsreplay.channels import IMU
     from kinsreplay.config import load_config
+    from kinsreplay.errors import KinsError
     from kinsreplay.sim.gyro_calibration import (
         METADATA_NAME,
         CalibrationSchedule,
@@ -33,6 +36,8 @@ def gyro_calibration(
     from kinsreplay.sim.gyro_model import WaveGyroModel
     from kinsreplay.store import McapWriter
 
+    if raw_dir is not None and not raw_dir.is_dir():
+        raise KinsError(f"{raw_dir}: --raw-dir is not an existing folder")
     cfg = load_config(config)
     gyro_cfg = cfg["sensors"]["gyro"]
     schedule = CalibrationSchedule.quick() if quick else CalibrationSchedule()
@@ -45,6 +50,11 @@ def gyro_calibration(
         w.write_records(IMU, imu)
     typer.echo(f"wrote {output}: {len(imu)} /imu samples ({imu['time_s'][-1]:.0f} s), {len(segments)} "
                f"segments at {len(schedule.temps_c)} temperatures", err=True)
+    if raw_dir is not None:
+        from kinsreplay.sim.gyro_calibration import write_raw_session
+
+        for path in write_raw_session(imu, segments, raw_dir):
+            typer.echo(f"wrote {path}", err=True)
 
 
 def _simulate(scenario: str, output: Path, seed: int, duration: float | None, raw_dir: Path | None,

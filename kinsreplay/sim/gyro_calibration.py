@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import json
 from dataclasses import asdict, dataclass, field
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -131,3 +132,28 @@ def session_metadata(segments: list[dict[str, Any]], schedule: CalibrationSchedu
     return {"generator": "kins-replay simulate gyro-calibration", "seed": str(seed),
             "rate_hz": str(rate_hz), "lat_deg": str(schedule.lat_deg),
             "schedule": json.dumps(asdict(schedule)), "segments": json.dumps(segments)}
+
+
+def write_raw_session(imu: np.ndarray, segments: list[dict[str, Any]], folder: str | Path) -> list[Path]:
+    """The session as raw files: ``imu.csv`` (DESIGN.md format: deg/s, m/s^2, Hz, degC; FRD) and
+    ``segments.json`` (the rate-table log, SI), for ``import csv`` + ``calibrate gyro --segments``."""
+    import pandas as pd
+
+    from kinsreplay.fileio import atomic_output
+
+    folder = Path(folder)
+    cols: dict[str, np.ndarray] = {"time_s": imu["time_s"]}
+    for a in "xyz":
+        cols[f"gyro_{a}_dps"] = np.degrees(imu[f"gyro_{a}"])
+    for a in "xyz":
+        cols[f"acc_{a}_mps2"] = imu[f"acc_{a}"]
+    for a in "xyz":
+        cols[f"gyro_freq_{a}_hz"] = imu[f"gyro_freq_{a}"]
+    cols["temp_c"] = imu["temp_k"] - 273.15
+    csv_path = folder / "imu.csv"
+    with atomic_output(csv_path) as tmp:
+        pd.DataFrame(cols).to_csv(tmp, index=False, float_format="%.12g", lineterminator="\n")
+    json_path = folder / "segments.json"
+    with atomic_output(json_path) as tmp:
+        Path(tmp).write_text(json.dumps(segments, indent=1) + "\n")
+    return [csv_path, json_path]
