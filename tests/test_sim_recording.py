@@ -189,3 +189,23 @@ def test_raw_files_import_end_to_end(tmp_path: Path, drive_rec) -> None:
     np.testing.assert_allclose(ref_n["alt_m"], ch[REFERENCE]["alt_m"], atol=1e-3)
     np.testing.assert_allclose(ref_n["roll_rad"], ch[REFERENCE]["roll_rad"], atol=1e-4)
     np.testing.assert_allclose(ref_n["lat_rad"], ch[REFERENCE]["lat_rad"], atol=1e-10)
+
+
+def test_nmea_reports_no_fix_in_dropouts(tmp_path: Path) -> None:
+    from kinsreplay.config import load_config
+
+    cfg = load_config(overrides={"sensors": {"gnss": {"dropout_rate_per_h": 200.0, "dropout_mean_s": 4.0}}})
+    rec = simulate("static", cfg, seed=5, duration_s=300.0)
+    write_raw_files(rec, tmp_path)
+    qualities, stamps = [], []
+    for line in (tmp_path / "gnss.nmea").read_text().splitlines():
+        stamp, text = line.split(",", 1)
+        msg = pynmea2.parse(text, check=True)
+        if type(msg).__name__ == "GGA":
+            qualities.append(int(msg.gps_qual))
+            stamps.append(float(stamp))
+    dropped = int(rec.metadata["simulation.errors"]["gnss_epochs_dropped"])
+    assert dropped > 20
+    assert qualities.count(0) == dropped
+    assert qualities.count(1) == rec.channels[GNSS].size
+    np.testing.assert_allclose(np.diff(stamps), 0.1, atol=1e-6)      # the receiver never stops talking

@@ -108,7 +108,7 @@ def drive(output: Path = _OUTPUT, seed: int = _SEED, duration: float | None = _D
 @app.command("flight")
 def flight(output: Path = _OUTPUT, seed: int = _SEED, duration: float | None = _DURATION,
            raw_dir: Path | None = _RAW, config: Path | None = _CONFIG, perfect: bool = _PERFECT) -> None:
-    """A maneuvering flight with air data: take-off, turns, roll, loop, dive, landing (about 11 min)."""
+    """A maneuvering flight with air data: take-off, turns, roll, loop, dive, landing (about 10 min)."""
     _simulate("flight", output, seed, duration, raw_dir, config, perfect)
 
 

@@ -32,11 +32,19 @@ def ned_offset_to_geodetic(lat: np.ndarray, h: np.ndarray,
 
 def draw_dropouts(rng: np.random.Generator, start_s: float, end_s: float, rate_per_h: float,
                   mean_s: float) -> list[tuple[float, float]]:
-    """Dropout intervals (start, end) s: Poisson arrivals, exponential durations."""
+    """Dropout intervals (start, end) s: Poisson arrivals, exponential durations; overlapping
+    ones merged."""
     n = rng.poisson(rate_per_h * (end_s - start_s) / 3600.0) if rate_per_h > 0 else 0
     starts = np.sort(rng.uniform(start_s, end_s, n))
     lengths = rng.exponential(mean_s, n)
-    return [(float(a), float(min(a + d, end_s))) for a, d in zip(starts, lengths, strict=True)]
+    merged: list[tuple[float, float]] = []
+    for a, d in zip(starts, lengths, strict=True):
+        b = float(min(a + d, end_s))
+        if merged and a <= merged[-1][1]:
+            merged[-1] = (merged[-1][0], max(merged[-1][1], b))
+        else:
+            merged.append((float(a), b))
+    return merged
 
 
 def simulate_gnss(traj: Trajectory, config: dict[str, Any], rng: np.random.Generator,

@@ -70,6 +70,16 @@ def rmc(talker: str, hms: str, dmy: str, lat_deg: float, lon_deg: float, speed_m
                     f"{course_deg:.3f},{dmy},,,A")
 
 
+def gga_no_fix(talker: str, hms: str, sats: int) -> str:
+    """GGA of an epoch without a fix (quality 0, no position), as receivers send in a dropout."""
+    return sentence(f"{talker}GGA,{hms},,,,,0,{sats:02d},99.99,,M,,M,,")
+
+
+def rmc_no_fix(talker: str, hms: str, dmy: str) -> str:
+    """RMC with status V (no valid fix)."""
+    return sentence(f"{talker}RMC,{hms},V,,,,,,,{dmy},,,N")
+
+
 def vtg(talker: str, speed_mps: float, course_deg: float) -> str:
     return sentence(f"{talker}VTG,{course_deg:.3f},T,,M,{speed_mps / KNOT_MPS:.4f},N,"
                     f"{speed_mps * 3.6:.4f},K,A")

@@ -5,7 +5,8 @@ So that ``kins-replay import`` can be exercised end to end as on real data:
 * ``imu.csv``, ``air.csv``, ``mag.csv``, ``gnss.csv``, ``ref.csv``: the CSV formats of
   DESIGN.md (header row; degrees, deg/s, degC, microtesla at the edge; body axes FRD;
   ellipsoidal heights); empty cells where a value is absent (the car's total pressure);
-* ``gnss.nmea``: the GNSS receiver's GGA, RMC, VTG and GST sentences per epoch;
+* ``gnss.nmea``: the GNSS receiver's GGA, RMC, VTG and GST sentences per epoch; in natural
+  dropouts the receiver goes on talking without a fix (GGA quality 0, RMC status V);
 * ``ref.nmea``: the MRK-32's GGA, HDT and PASHR sentences per epoch;
 
 each NMEA line prefixed by the recorder timestamp ``time_s,`` (seconds of the recording
@@ -106,8 +107,16 @@ def _write_gnss_nmea(rec: Recording, path: Path) -> Path:
     latency = float(rec.metadata["simulation.errors"].get("gnss_latency_s", "0") or 0.0)
     sep = _geoid(rec)
     lines: list[str] = []
+    rate = float(rec.metadata["simulation.errors"].get("gnss_rate_hz", "10"))
+    no_fix = _missing_epochs(g["time_s"], rate)
+    j = 0
     for k in range(g.size):
         t = float(g["time_s"][k])
+        while j < no_fix.size and no_fix[j] < t:
+            hms, dmy = nmea.utc_fields(rec.start_utc + _dt.timedelta(seconds=float(no_fix[j]) - latency))
+            lines.append(f"{no_fix[j]:.6f}," + nmea.gga_no_fix("GN", hms, 2))
+            lines.append(f"{no_fix[j]:.6f}," + nmea.rmc_no_fix("GN", hms, dmy))
+            j += 1
         hms, dmy = nmea.utc_fields(rec.start_utc + _dt.timedelta(seconds=t - latency))
         lat, lon = float(g["lat_rad"][k]) * DEG, float(g["lon_rad"][k]) * DEG
         vn, ve = float(g["vn_mps"][k]), float(g["ve_mps"][k])
@@ -122,6 +131,15 @@ def _write_gnss_nmea(rec: Recording, path: Path) -> Path:
     with atomic_output(path) as tmp:
         tmp.write_text("\n".join(lines) + "\n")
     return path
+
+
+def _missing_epochs(times: np.ndarray, rate_hz: float) -> np.ndarray:
+    """Epochs of the receiver's grid (s) with no record: the dropouts, when it had no fix."""
+    if times.size < 2:
+        return np.zeros(0)
+    k = np.round((times - times[0]) * rate_hz).astype(np.int64)
+    missing = np.setdiff1d(np.arange(k[-1] + 1), k)
+    return times[0] + missing / rate_hz
 
 
 def _write_ref_nmea(rec: Recording, path: Path) -> Path:
