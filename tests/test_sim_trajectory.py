@@ -165,3 +165,33 @@ def test_flight_air_angles_and_coordinated_turns(flight) -> None:
     # it lands where it took off from (the runway height)
     end = tr.states(np.array([tr.end_s]))
     assert abs(end.h[0] - tr.h0) < 0.05 and np.linalg.norm(end.v_ned) < 1e-6
+
+
+@given(vmax=st.lists(st.floats(0.5, 30.0), min_size=5, max_size=200),
+       stops=st.lists(st.integers(0, 199), max_size=4),
+       a_acc=st.floats(0.5, 3.0), a_dec=st.floats(0.5, 3.0))
+def test_speed_plan_respects_limits(vmax: list[float], stops: list[int], a_acc: float, a_dec: float) -> None:
+    from kinsreplay.sim.drive import _DS, _plan_speed
+
+    lim = np.array(vmax)
+    stop_list = [(min(i, lim.size), 10.0) for i in stops]
+    v = _plan_speed(lim, stop_list, a_acc, a_dec)
+    assert v[0] == 0.0 and v[-1] == 0.0
+    assert np.all(v[:-1] <= lim + 1e-9)
+    for i, _ in stop_list:
+        assert v[i] == 0.0
+    dv2 = np.diff(v**2)
+    assert np.all(dv2 <= 2 * a_acc * _DS + 1e-9) and np.all(-dv2 <= 2 * a_dec * _DS + 1e-9)
+
+
+def test_drive_accelerations_are_a_cars(config: dict, drive) -> None:
+    c = config["simulation"]["drive"]
+    t = np.arange(1.0, drive.end_s - 1.0, 0.05)
+    s = drive.states(t)
+    speed = np.hypot(s.v_ned[:, 0], s.v_ned[:, 1])
+    a_long = np.gradient(speed, t)
+    yaw_rate = np.gradient(np.unwrap(np.arctan2(s.v_ned[:, 1], s.v_ned[:, 0])), t)
+    moving = speed > 2.0
+    assert np.max(np.abs(a_long)) < max(c["max_accel_mps2"], c["max_decel_mps2"]) + 0.25
+    assert np.max(np.abs(speed * yaw_rate)[moving]) < c["max_lateral_accel_mps2"] + 0.1
+    assert np.max(np.abs(speed * yaw_rate)[moving]) > 1.5                # but it does corner
