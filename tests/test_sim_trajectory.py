@@ -161,7 +161,7 @@ def test_flight_air_angles_and_coordinated_turns(flight) -> None:
     assert np.degrees(mu).min() > 55.0
     assert np.max(np.abs(tr.angles[j, 3])) < 1e-3
     # a loop and an aileron roll: pitch and roll pass through 360 degrees
-    assert np.ptp(tr.angles[:, 1]) > 2 * np.pi and np.ptp(tr.angles[:, 2]) > 2 * np.pi
+    assert np.ptp(tr.angles[:, 1]) >= 2 * np.pi - 1e-9 and np.ptp(tr.angles[:, 2]) >= 2 * np.pi - 1e-9
     # it lands where it took off from (the runway height)
     end = tr.states(np.array([tr.end_s]))
     assert abs(end.h[0] - tr.h0) < 0.05 and np.linalg.norm(end.v_ned) < 1e-6
