@@ -31,6 +31,8 @@ import os
 import re
 from collections.abc import Iterator
 from dataclasses import dataclass, field
+from functools import reduce
+from operator import xor
 from pathlib import Path
 
 import numpy as np
@@ -92,9 +94,7 @@ def checksum_ok(sentence: str) -> bool | None:
         want = int(given, 16)
     except ValueError:
         return False
-    calc = 0
-    for ch in sentence[1:star]:
-        calc ^= ord(ch)
+    calc = reduce(xor, sentence[1:star].encode("latin-1"), 0)
     return calc == want and len(given) == 2
 
 
