@@ -11,6 +11,8 @@ Figures:
 - with ``--gb G``: a G-gigabyte CSV is generated and imported, and the peak resident memory
   of the process is printed (bounded: the file is streamed in 8 MiB blocks).
 
+- nmea: lines per CPU-second of a synthetic 10 Hz GGA/RMC/VTG/GST log with recorder prefixes.
+
 Target (issue 8): >= 500,000 IMU rows/s on one core.
 """
 
@@ -44,6 +46,28 @@ def write_imu_csv(path: Path, rows: int, seed: int = 0, piece: int = 500_000) ->
             table = pa.table(dict(zip(names, cols, strict=True)))
             pacsv.write_csv(table, f, pacsv.WriteOptions(include_header=start == 0, quoting_style="none"))
     return path.stat().st_size
+
+
+def write_nmea(path: Path, epochs: int) -> int:
+    """A 10 Hz GNSS log with recorder prefixes: GGA, RMC, VTG, GST per epoch; returns lines."""
+    from functools import reduce
+    from operator import xor
+
+    def sentence(body: str) -> str:
+        return f"${body}*{reduce(xor, body.encode(), 0):02X}"
+
+    lines = []
+    for k in range(epochs):
+        sod = 7 * 3600 + k * 0.1
+        hms = f"{int(sod // 3600):02d}{int(sod % 3600 // 60):02d}{sod % 60:05.2f}"
+        lat = f"55{23.3993337 + k * 1e-6:010.7f}"
+        pre = f"{k * 0.1 + 0.05:.3f},"
+        lines += [pre + sentence(f"GNGGA,{hms},{lat},N,04350.3998898,E,1,10,0.90,143.239,M,14.000,M,,"),
+                  pre + sentence(f"GNRMC,{hms},A,{lat},N,04350.3998898,E,10.5,78.3,150626,,,A"),
+                  pre + sentence("GNVTG,78.324,T,,M,10.5,N,19.446,K,A"),
+                  pre + sentence(f"GNGST,{hms},2.0,1.5,1.5,0.0,1.5,1.5,3.0")]
+    path.write_text("\n".join(lines) + "\n")
+    return len(lines)
 
 
 def bench_parse(path: Path) -> tuple[int, float, float]:
@@ -96,6 +120,16 @@ def main() -> None:
         n, wall, cpu = bench_import(csv, d / "imu.mcap")
         print(f"full import to MCAP: {n} rows in {wall:.3f} s = {n / wall:,.0f} rows/s; CPU {cpu:.3f} s = "
               f"{n / cpu:,.0f} rows per CPU-second; output {(d / 'imu.mcap').stat().st_size / 1e6:.1f} MB")
+        nm = d / "gnss.nmea"
+        n_lines = write_nmea(nm, 25_000)
+        from kinsreplay.importers.nmea import NmeaOptions, read_nmea
+        from kinsreplay.importers.report import SourceReport
+
+        c0 = time.process_time()
+        epochs = sum(r.size for r in read_nmea(nm, NmeaOptions(), SourceReport(str(nm))))
+        cpu = time.process_time() - c0
+        print(f"nmea: {n_lines} lines ({epochs} epochs of GGA+RMC+VTG+GST) in CPU {cpu:.2f} s = "
+              f"{n_lines / cpu:,.0f} lines per CPU-second")
         if args.gb > 0:
             rows = int(args.gb * 1e9 / (size / args.rows))
             big = d / "big.csv"
