@@ -313,11 +313,17 @@ def _reference(data: dict[str, dict[str, np.ndarray]], sec: Any, geoid_sep: floa
     glob = data.get("vehicle_global_position")
     if glob is not None:
         tg = sec(glob)
-        h = glob["alt_ellipsoid"] if "alt_ellipsoid" in glob else glob["alt"]
+        if "alt_ellipsoid" in glob:
+            h, how = glob["alt_ellipsoid"].astype(np.float64), ""
+        elif np.isfinite(geoid_sep):
+            h = glob["alt"].astype(np.float64) + geoid_sep
+            how = f" (alt + geoid separation {geoid_sep:.2f} m)"
+        else:
+            h, how = glob["alt"].astype(np.float64), " (alt AMSL)"
         rec["lat_rad"] = _interp(t, tg, np.radians(glob["lat"].astype(np.float64)))
         rec["lon_rad"] = _interp(t, tg, np.radians(glob["lon"].astype(np.float64)))
-        rec["alt_m"] = _interp(t, tg, h.astype(np.float64))
-        parts.append("vehicle_global_position" + ("" if "alt_ellipsoid" in glob else " (alt AMSL)"))
+        rec["alt_m"] = _interp(t, tg, h)
+        parts.append("vehicle_global_position" + how)
     elif loc is not None and "ref_lat" in loc:
         tl = sec(loc)
         ok = loc["xy_valid"].astype(bool) & loc["xy_global"].astype(bool) if "xy_global" in loc else \
