@@ -320,6 +320,8 @@ def run_replay(input_path: str | Path, output_path: str | Path, options: ReplayO
                     "initialisation": initial.method,
                     "initial_state": json.dumps(_initial_json(initial)),
                     "mode_metadata": json.dumps(mode.metadata(), default=str),
+                    "gyro_compensation": (json.dumps(imu_stage.compensator.metadata())
+                                          if imu_stage.compensator is not None else ""),
                     "counts": json.dumps(counts),
                     "solution_start_s": repr(sink.first_t if sink.first_t is not None else 0.0),
                     "solution_end_s": repr(sink.last_t if sink.last_t is not None else 0.0),
