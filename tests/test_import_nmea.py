@@ -176,3 +176,17 @@ def test_random_sentences_never_crash(tmp_path, bodies, junk):
         return
     for r in out:
         assert (np.diff(r["time_s"]) > 0).all() and (r["time_s"] >= 0).all()
+
+
+def test_gns_and_zda(tmp_path):
+    base = dt.datetime(2021, 4, 21, 10, 0, 0, tzinfo=dt.UTC)
+    gns = "GNGNS,100001.00,5523.4000,N,04350.4000,E,DA,14,0.7,143.2,14.0,,,V"
+    zda = "GNZDA,100001.00,21,04,2021,00,00"
+    r, rep = _read(tmp_path, [nmea(gns), nmea(zda), nmea("GNGNS,100002.00,,,,,NN,00,,,,,"),
+                              nmea(gns.replace("100001.00", "100003.00").replace(",DA,", ",RR,"))],
+                   time_base=base)
+    assert r.size == 2 and rep.rejected["invalid fix (GNS mode NN)"].first_lines == [3]
+    np.testing.assert_allclose(r["time_s"], [1.0, 3.0])
+    assert list(r["fix_type"]) == [2, 4] and r["num_sats"][0] == 14
+    assert r["alt_m"][0] == pytest.approx(157.2)
+    assert r["lat_rad"][0] == pytest.approx(math.radians(55 + 23.4 / 60))

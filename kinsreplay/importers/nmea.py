@@ -2,8 +2,9 @@
 such as the MRK-32 (``/reference``).
 
 Sentences (any talker id): GGA (position, fix quality, satellites, HDOP, height = MSL altitude
-+ geoid separation, i.e. ellipsoidal), RMC (position, speed and course, date; status V = no
-fix), VTG (speed and course), GST (1-sigma latitude/longitude/altitude errors in metres ->
++ geoid separation, i.e. ellipsoidal), GNS (the same for multi-constellation receivers; mode
+characters R -> RTK fixed, F -> RTK float, D/P -> differential, A -> autonomous, else no fix),
+RMC (position, speed and course, date; status V = no fix), ZDA (date), VTG (speed and course), GST (1-sigma latitude/longitude/altitude errors in metres ->
 ``pos_std_n/e/d``), HDT (true heading), and the dual-antenna attitude sentences PASHR
 (Ashtech/Trimble ``$PASHR,time,heading,T,roll,pitch,...``), ``$PASHR,HPR`` (Ashtech),
 ``$PSAT,HPR`` (Hemisphere) and ``$--HPR`` (time, heading, pitch, roll, quality).  Attitude
@@ -218,11 +219,12 @@ class _Decoder:
             kind = "PASHR,HPR"
         elif address == "PSAT" and len(fields) > 1 and fields[1].upper() == "HPR":
             kind = "PSAT,HPR"
-        if kind not in ("GGA", "RMC", "VTG", "GST", "HDT", "HPR", "PASHR", "PASHR,HPR", "PSAT,HPR"):
+        if kind not in ("GGA", "GNS", "RMC", "ZDA", "VTG", "GST", "HDT", "HPR", "PASHR", "PASHR,HPR",
+                        "PSAT,HPR"):
             return None
         if self.opts.role == "gnss" and kind in ("HDT", "HPR", "PASHR", "PASHR,HPR", "PSAT,HPR"):
             return None  # attitude is not part of a /gnss record
-        if kind in ("GGA", "RMC", "VTG", "GST", "HDT"):
+        if kind in ("GGA", "GNS", "RMC", "ZDA", "VTG", "GST", "HDT"):
             try:
                 msg = pynmea2.parse(line, check=False)
             except pynmea2.ParseError as exc:
@@ -265,6 +267,28 @@ class _Decoder:
                 if ep.fix_type < 0:
                     ep.fix_type = 1
             self._velocity(ep, _f(data[7]) * KNOT_MPS, _f(data[8]))
+        elif kind == "GNS":  # time, lat, N/S, lon, E/W, mode per constellation, sats, HDOP, MSL alt, sep
+            ep = self._timed(data[1], number, recorder)
+            fix = _gns_fix_type(data[6])
+            if fix == 0:
+                self._invalid(ep, f"invalid fix (GNS mode {data[6].strip() or 'empty'})", number)
+                return kind
+            if not ep.has_position:  # GGA, when there is one, gives the same position
+                ep.lat = _latlon(data[2], data[3], 2)
+                ep.lon = _latlon(data[4], data[5], 3)
+                alt, sep = _f(data[9]), _f(data[10])
+                if math.isnan(sep) and math.isfinite(alt):
+                    self.report.notes["geoid separation"] = "missing in some GNS: MSL altitude used as height"
+                    sep = 0.0
+                ep.alt = alt + sep
+                ep.fix_type = fix
+                ep.num_sats = int(data[7]) if data[7].strip() else 0
+                ep.hdop = _f(data[8])
+                ep.has_position = True
+        elif kind == "ZDA":  # time, day, month, year, zone hours, zone minutes
+            ep = self._timed(data[1], number, recorder)
+            if data[2].strip() and data[3].strip() and data[4].strip():
+                ep.date = dt.date(int(data[4]), int(data[3]), int(data[2]))
         elif kind == "VTG":
             ep = self._current(number, recorder)
             kmh = _f(data[7])
@@ -339,6 +363,19 @@ class _Decoder:
 
     def finish(self) -> None:
         self._flush()
+
+
+#: GNS mode indicator characters (one per constellation), best first -> GnssFix.fix_type
+_GNS_MODES = (("R", 4), ("F", 5), ("D", 2), ("P", 2), ("A", 1))
+
+
+def _gns_fix_type(mode: str) -> int:
+    """GnssFix.fix_type of a GNS mode indicator (0: no valid fix, e.g. all N, or E estimated)."""
+    mode = mode.strip().upper()
+    for ch, fix in _GNS_MODES:
+        if ch in mode:
+            return fix
+    return 0
 
 
 def _short(exc: BaseException) -> str:
