@@ -308,3 +308,35 @@ def test_baro_inertial_end_to_end(recording: Path, tmp_path: Path) -> None:
     assert e["roll_deg"]["max_abs"] < 1.5 and e["pitch_deg"]["max_abs"] < 1.5
     assert abs(e["roll_deg"]["mean"]) < 0.3 and abs(e["pitch_deg"]["mean"]) < 0.3
     assert e["vn_mps"]["std"] < 1.5 and e["ve_mps"]["std"] < 1.5 and e["vn_mps"]["max_abs"] < 5.0
+
+
+def test_interrupted_run_leaves_no_output(recording: Path, tmp_path: Path) -> None:
+    from kinsreplay.replay.engine import make_mode, run_replay
+
+    class Interrupting:
+        """The real mode, interrupted (Ctrl-C) in the third block."""
+
+        name = "ins-gnss"
+
+        def __init__(self, mode) -> None:
+            self.mode, self.blocks = mode, 0
+
+        def step_block(self, imu, aids):
+            self.blocks += 1
+            if self.blocks == 3:
+                raise KeyboardInterrupt
+            return self.mode.step_block(imu, aids)
+
+        def finish(self):
+            return self.mode.finish()
+
+        def metadata(self):
+            return self.mode.metadata()
+
+    out_dir = tmp_path / "o"
+    out_dir.mkdir()
+    with pytest.raises(KeyboardInterrupt):
+        run_replay(recording, out_dir / "x.mcap",
+                   _opts(mode="ins-gnss", rrd_path=out_dir / "x.rrd", smooth=True),
+                   mode_factory=lambda o, c, i: Interrupting(make_mode(o, c, i)))
+    assert list(out_dir.iterdir()) == []
