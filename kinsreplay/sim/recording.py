@@ -59,6 +59,10 @@ class Recording:
     metadata: dict[str, dict[str, str]]
     start_utc: _dt.datetime
 
+    def __repr__(self) -> str:
+        counts = ", ".join(f"{topic} {len(recs)}" for topic, recs in self.channels.items())
+        return f"Recording({self.scenario!r}, seed {self.seed}, {self.trajectory.end_s:.1f} s; {counts})"
+
 
 def parse_utc(text: str) -> _dt.datetime:
     """``simulation.start_utc`` (ISO 8601, e.g. 2026-06-15T07:30:00Z) as an aware datetime."""

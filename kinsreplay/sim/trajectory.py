@@ -108,6 +108,10 @@ class Trajectory:
         self._wind = make_interp_spline(t, wind, k=5, axis=0)
         self._rates, self._position = self._fit_position(t, v)
 
+    def __repr__(self) -> str:
+        return (f"Trajectory({self.name!r}, {self.start_s:.2f}..{self.end_s:.2f} s, "
+                f"{self.t_knots.size} knots)")
+
     @property
     def start_s(self) -> float:
         return float(self.t_knots[0])
