@@ -181,13 +181,13 @@ class ErrorStream:
         if len(ref) == 0:
             return
         self.reference_count += len(ref)
-        self._ref = np.concatenate([self._ref, ref])
+        self._ref = np.concatenate([self._ref, ref]) if len(self._ref) else ref
         self._last_ref_t = float(self._ref["time_s"][-1])
 
     def push_solution(self, sol: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Add solution records; return (solution records ready, their ``kins.NavError`` records)."""
         if self._pending is not None and len(self._pending):
-            sol = np.concatenate([self._pending, sol])
+            sol = np.concatenate([self._pending, sol]) if len(sol) else self._pending
         if len(sol) == 0:
             self._pending = sol
             return sol, empty_records(NAV_ERROR, 0)
