@@ -180,3 +180,17 @@ def test_float_column_matches_pyarrow(values, start, chunks):
     col = pa.chunked_array(parts, type=pa.float64())
     want = [np.nan if v is None else v for part in parts for v in part.to_pylist()]
     np.testing.assert_array_equal(float_column(col), np.asarray(want, dtype=np.float64))
+
+
+def test_gzip_input_and_damaged_gzip(tmp_path):
+    import gzip
+
+    text = "time_s,mag_x_ut,mag_y_ut,mag_z_ut\n" + "".join(f"{i * 0.1:.1f},1,2,3\n" for i in range(500))
+    p = tmp_path / "mag.csv.gz"
+    p.write_bytes(gzip.compress(text.encode()))
+    r, rep = _read(p, "mag", block_bytes=1000)
+    assert r.size == 500 and rep.read == 500
+    bad = tmp_path / "bad.csv.gz"
+    bad.write_bytes(p.read_bytes()[: len(p.read_bytes()) // 2])
+    with pytest.raises(InputError, match="bad.csv.gz: cannot read"):
+        _read(bad, "mag", block_bytes=1000)

@@ -2,7 +2,8 @@
 
 The importers never hold a whole input in memory: a file is read in blocks of about
 ``block_bytes`` cut after the last newline, each block handed on with the 1-based number of
-its first line.  The SHA-256 of the bytes read is kept for the output's metadata.
+its first line.  Gzip-compressed files (``.gz``) are decompressed on the fly.  The SHA-256 of
+the (decompressed) text is kept for the output's metadata.
 """
 
 from __future__ import annotations
@@ -18,10 +19,18 @@ DEFAULT_BLOCK_BYTES = 8 << 20
 
 
 def open_input(path: str | os.PathLike[str]):  # noqa: ANN201 - a binary file object
-    """Open ``path`` for binary reading; InputError naming it if it cannot be opened."""
+    """Open ``path`` for binary reading (gzip-compressed files are decompressed on the fly);
+    InputError naming it if it cannot be opened."""
     p = Path(path)
     try:
-        return p.open("rb")
+        f = p.open("rb")
+        if f.read(2) == b"\x1f\x8b":
+            import gzip
+
+            f.close()
+            return gzip.open(p, "rb")
+        f.seek(0)
+        return f
     except FileNotFoundError:
         raise InputError(f"{p}: no such file") from None
     except IsADirectoryError:
@@ -60,7 +69,7 @@ class LineBlocks:
         self._hash = hashlib.sha256()
         self._pending = b""
         for _ in range(skip_lines):
-            line = self._file.readline()
+            line = self._guard(self._file.readline)
             self._hash.update(line)
             self.size += len(line)
             if not line:
@@ -73,7 +82,7 @@ class LineBlocks:
         try:
             pending = b""
             while True:
-                chunk = f.read(self.block_bytes)
+                chunk = self._guard(f.read, self.block_bytes)
                 if chunk:
                     self._hash.update(chunk)
                     self.size += len(chunk)
@@ -95,6 +104,16 @@ class LineBlocks:
         finally:
             f.close()
             self.sha256 = self._hash.hexdigest()
+
+    def _guard(self, read, *args):  # noqa: ANN001, ANN202
+        """A read, with a damaged (e.g. truncated gzip) file reported as InputError."""
+        import zlib
+
+        try:
+            return read(*args)
+        except (OSError, EOFError, zlib.error) as exc:
+            self._file.close()
+            raise InputError(f"{self.path}: cannot read after byte {self.size} ({exc})") from None
 
     def close(self) -> None:
         """Close the file (iteration closes it too)."""

@@ -4,8 +4,9 @@ such as the MRK-32 (``/reference``).
 Sentences (any talker id): GGA (position, fix quality, satellites, HDOP, height = MSL altitude
 + geoid separation, i.e. ellipsoidal), GNS (the same for multi-constellation receivers; mode
 characters R -> RTK fixed, F -> RTK float, D/P -> differential, A -> autonomous, else no fix),
-RMC (position, speed and course, date; status V = no fix), ZDA (date), VTG (speed and course), GST (1-sigma latitude/longitude/altitude errors in metres ->
-``pos_std_n/e/d``), HDT (true heading), and the dual-antenna attitude sentences PASHR
+RMC (position, speed and course, date; status V = no fix), ZDA (date), VTG (speed and
+course), GST (1-sigma latitude/longitude/altitude errors in metres -> ``pos_std_n/e/d``),
+HDT (true heading), and the dual-antenna attitude sentences PASHR
 (Ashtech/Trimble ``$PASHR,time,heading,T,roll,pitch,...``), ``$PASHR,HPR`` (Ashtech),
 ``$PSAT,HPR`` (Hemisphere) and ``$--HPR`` (time, heading, pitch, roll, quality).  Attitude
 angles are taken with aerospace signs (roll right wing down, pitch nose up positive).
