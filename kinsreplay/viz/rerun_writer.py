@@ -1,9 +1,9 @@
 """The Rerun recording (.rrd) of a replay, logged in bulk column sends.
 
-Everything is logged with ``RecordingStream.send_columns`` — one call per entity per block of
-samples, never one call per sample — on the timeline ``time`` (a duration: seconds of the
-recording's clock). Samples are thinned to ``rate_hz`` (the first epoch of each 1/rate bin,
-:mod:`kinsreplay.replay.thinning`); the static overview tracks keep one point per
+Everything is logged with ``RecordingStream.send_columns`` — one call per entity per
+:data:`FLUSH_ROWS` buffered samples, never one call per sample — on the timeline ``time`` (a
+duration: seconds of the recording's clock). Samples are thinned to ``rate_hz`` (the first
+epoch of each 1/rate bin, :mod:`kinsreplay.replay.thinning`); the static overview tracks keep one point per
 ``track_interval_s``, so memory is bounded by the recording's length over that interval.
 
 Entities (degrees and metres at this edge; the local 3D frame is NED at the first solution
@@ -32,6 +32,7 @@ import contextlib
 import math
 import os
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -40,6 +41,8 @@ from kinsreplay.replay.thinning import Thinner
 
 DEG = 180.0 / math.pi
 G0 = 9.80665
+#: rows buffered per entity before one ``send_columns`` call
+FLUSH_ROWS = 4096
 
 INNOVATION_SOURCES = {0: "gnss_position", 1: "gnss_velocity", 2: "air_velocity", 3: "non_holonomic",
                       4: "zero_velocity", 5: "baro_altitude", 6: "magnetic_heading"}
@@ -75,17 +78,34 @@ class RerunWriter:
         self._track_thin = {k: Thinner(1.0 / track_interval_s) for k in ("solution", "reference")}
         self._tracks: dict[str, list[np.ndarray]] = {"solution": [], "reference": []}
         self._origin: tuple[float, float, float] | None = None
+        self._buffers: dict[str, tuple[Any, list[np.ndarray], dict[str, list[np.ndarray]], list[int]]] = {}
         self._closed = False
 
     # -- helpers ---------------------------------------------------------------------------
-    def _send(self, entity: str, t: np.ndarray, columns: object) -> None:
+    def _send(self, entity: str, t: np.ndarray, builder: Any, **arrays: np.ndarray) -> None:
+        """Buffer rows of ``entity``; one ``send_columns`` per :data:`FLUSH_ROWS` rows (or at close)."""
         if len(t) == 0:
             return
-        self.rec.send_columns(entity, indexes=[self._rr.TimeColumn("time", duration=np.asarray(t, float))],
+        buf = self._buffers.get(entity)
+        if buf is None:
+            buf = self._buffers[entity] = (builder, [], {k: [] for k in arrays}, [0])
+        buf[1].append(np.asarray(t, dtype=np.float64))
+        for k, v in arrays.items():
+            buf[2][k].append(np.asarray(v))
+        buf[3][0] += len(t)
+        if buf[3][0] >= FLUSH_ROWS:
+            self._flush(entity)
+
+    def _flush(self, entity: str) -> None:
+        builder, times, cols, count = self._buffers.pop(entity)
+        if count[0] == 0:
+            return
+        columns = builder(**{k: np.concatenate(v) for k, v in cols.items()})
+        self.rec.send_columns(entity, indexes=[self._rr.TimeColumn("time", duration=np.concatenate(times))],
                               columns=columns)
 
     def _scalars(self, entity: str, t: np.ndarray, values: np.ndarray) -> None:
-        self._send(entity, t, self._rr.Scalars.columns(scalars=np.asarray(values, dtype=np.float64)))
+        self._send(entity, t, self._rr.Scalars.columns, scalars=np.asarray(values, dtype=np.float64))
 
     def _ned(self, lat: np.ndarray, lon: np.ndarray, h: np.ndarray) -> np.ndarray:
         from kinsreplay.nav.earth import geodetic_to_ned
@@ -102,9 +122,9 @@ class RerunWriter:
         if ok.any():
             p = rec[ok]
             ll = np.column_stack([p["lat_rad"] * DEG, p["lon_rad"] * DEG])
-            self._send(f"map/{kind}", p["time_s"], rr.GeoPoints.columns(positions=ll))
+            self._send(f"map/{kind}", p["time_s"], rr.GeoPoints.columns, positions=ll)
             ned = self._ned(p["lat_rad"], p["lon_rad"], p["alt_m"])
-            self._send(f"world/{kind}", p["time_s"], rr.Points3D.columns(positions=ned))
+            self._send(f"world/{kind}", p["time_s"], rr.Points3D.columns, positions=ned)
             keep = self._track_thin[kind].mask(p["time_s"])
             if keep.any():
                 self._tracks[kind].append(np.column_stack([ll[keep], ned[keep]]))
@@ -129,8 +149,8 @@ class RerunWriter:
             q = np.asarray(euler_to_quat_array(p["roll_rad"], p["pitch_rad"], p["heading_rad"]))
             xyzw = np.column_stack([q[:, 1], q[:, 2], q[:, 3], q[:, 0]])
             ned = self._ned(p["lat_rad"], p["lon_rad"], p["alt_m"])
-            pose = self._rr.Transform3D.columns(translation=ned, quaternion=xyzw)
-            self._send("world/body", p["time_s"], pose)
+            self._send("world/body", p["time_s"], self._rr.Transform3D.columns, translation=ned,
+                       quaternion=xyzw)
         self._scalars("gnss/used", sol["time_s"], sol["gnss_used"].astype(np.float64))
 
     def log_reference(self, ref: np.ndarray) -> None:
@@ -181,7 +201,8 @@ class RerunWriter:
         t = np.array([e[0] for e in events], dtype=np.float64)
         text = [f"{kind}: {detail}" if detail else kind for _, kind, detail in events]
         level = ["WARN" if ("reject" in kind or "outage" in kind) else "INFO" for _, kind, _ in events]
-        self._send("events", t, self._rr.TextLog.columns(text=text, level=level))
+        self.rec.send_columns("events", indexes=[self._rr.TimeColumn("time", duration=t)],
+                              columns=self._rr.TextLog.columns(text=text, level=level))
 
     def log_outages(self, outages: list[tuple[float, float]], t_start: float) -> None:
         """The outage intervals ``(start_s, duration_s)`` as a 0/1 step series."""
@@ -197,6 +218,8 @@ class RerunWriter:
         if self._closed:
             return
         rr = self._rr
+        for entity in list(self._buffers):
+            self._flush(entity)
         for kind, parts in self._tracks.items():
             if not parts:
                 continue
