@@ -178,3 +178,21 @@ def test_gnss_lever_arm_is_compensated() -> None:
         res[name] = (np.sqrt(np.mean(e["hor"][late] ** 2)), np.sqrt(np.mean(e["d"][late] ** 2)))
     assert res["with"][0] < 0.5 and res["with"][1] < 0.6
     assert res["without"][0] > 0.8 and res["without"][1] > 0.6
+
+
+def test_gyro_scale_factor_states_with_the_non_holonomic_constraint() -> None:
+    # z gyro scale factor +800 ppm (1.6 sigma of sensors.gyro.scale_factor_ppm) on the S-turn drive
+    run = drive(240.0, seed=5, gyro_scale_ppm=(0.0, 0.0, 800.0))
+    res = {}
+    for scale in (True, False):
+        mode = InsGnssMode(config(nhc_enabled=True, estimate_gyro_scale=scale), initial_state(run), "full")
+        sol, inn, *_ = run_mode(mode, run)
+        e = errors(sol, run)
+        late = e["t"] > 120.0
+        res[scale] = (np.std(e["heading"][late]) * D, mode.metadata())
+        assert mode.metadata()["nhc_updates"] > 2000
+        assert np.sum(inn["source"] == 3) == mode.metadata()["nhc_updates"] + np.sum(
+            (inn["source"] == 3) & (inn["rejected"] == 1))
+    assert res[True][1]["gyro_scale_final_ppm"][2] == pytest.approx(800.0, abs=250.0)
+    assert res[False][1]["gyro_scale_final_ppm"] == [0.0, 0.0, 0.0]
+    assert res[True][0] < res[False][0] < 0.06

@@ -35,7 +35,7 @@ class SimRun:
 def drive(duration_s: float = 240.0, rate_hz: float = 200.0, seed: int = 1,
           gyro_bias_dph=(30.0, -20.0, 25.0), acc_bias_mg=(0.8, -0.6, 0.5),
           arw_dpsh: float = 0.3, vrw_mpsh: float = 0.05, gnss_pos_std: float = 1.5,
-          gnss_vel_std: float = 0.05, still_s: float = 20.0) -> SimRun:
+          gnss_vel_std: float = 0.05, still_s: float = 20.0, gyro_scale_ppm=(0.0, 0.0, 0.0)) -> SimRun:
     rng = np.random.default_rng(seed)
     dt = 1.0 / rate_hz
     t = np.arange(0.0, duration_s + dt / 2, dt)
@@ -55,7 +55,8 @@ def drive(duration_s: float = 240.0, rate_hz: float = 200.0, seed: int = 1,
     bg = np.asarray(gyro_bias_dph) * DPH
     ba = np.asarray(acc_bias_mg) * MG
     n = len(t) - 1
-    gyro = dth / dt + bg + rng.normal(0.0, arw_dpsh * DEG / 60.0 / math.sqrt(dt), (n, 3))
+    gyro = (dth / dt) * (1.0 + np.asarray(gyro_scale_ppm) * 1e-6) + bg + \
+        rng.normal(0.0, arw_dpsh * DEG / 60.0 / math.sqrt(dt), (n, 3))
     acc = dv / dt + ba + rng.normal(0.0, vrw_mpsh / 60.0 / math.sqrt(dt), (n, 3))
     imu = channels.empty_records(channels.IMU, n)
     imu["time_s"] = t[1:]

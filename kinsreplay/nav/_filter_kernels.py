@@ -1,7 +1,7 @@
 """The compiled per-block loop shared by the INS/GNSS and baro-inertial filters (private).
 
 One kernel call integrates a block of IMU samples with B's ``strapdown_step`` (bias-corrected
-increments), propagates the 15-state error covariance at a decimated rate (the transition
+increments), propagates the 21-state error covariance at a decimated rate (the transition
 matrix built from the mean specific force of the interval, :func:`kinsreplay.nav.kalman.discretize`),
 applies the due measurement updates (models of :mod:`kinsreplay.nav.measurements`, chi-square
 gated, sequential scalar Joseph updates), feeds the estimate back (closed loop) and writes one
@@ -18,7 +18,8 @@ solution row per IMU sample.  The order of operations per IMU sample k (time t_k
 
 The estimators differ only in which error states are *active* (mask; an inactive state has
 zero covariance, zero process noise and is never updated) and in their process noise:
-``full`` all 15, ``paper`` = [dr_N, dr_E, dv, psi] (the paper's X = [phi, lambda, dV, alpha]),
+``full`` all 21 (or 15 with the optional scale-factor and GNSS-error states off),
+``paper`` = [dr_N, dr_E, dv, psi] (the paper's X = [phi, lambda, dV, alpha]),
 ``baro`` = [dv_N, dv_E, psi_N, psi_E] (the paper's Algorithm 2) + [dr_D, dv_D] (vertical channel).
 
 Layouts of the persistent arrays (``misc``) and configuration vector (``cfg``) are the ``M_*``
@@ -34,7 +35,18 @@ import math
 import numpy as np
 from numba import njit
 
-from kinsreplay.nav._error_state import ATT, BA, BG, N_STATES, POS, VEL, apply_correction, system_matrix
+from kinsreplay.nav._error_state import (
+    ATT,
+    BA,
+    BG,
+    GB,
+    N_STATES,
+    POS,
+    SG,
+    VEL,
+    apply_correction,
+    system_matrix,
+)
 from kinsreplay.nav._strapdown_kernels import strapdown_step
 from kinsreplay.nav.attitude import quat_to_euler
 from kinsreplay.nav.earth import gravity
@@ -100,7 +112,11 @@ C_MAX_STREAK = 36
 C_ZUPT_SPEED = 37
 C_NHC_MIN_SPEED = 38
 C_SM_DT = 39
-N_CFG = 40
+C_Q_SG = 40
+C_Q_GB_H = 41
+C_Q_GB_V = 42
+C_TAU_GB = 43
+N_CFG = 48
 
 # misc indices
 M_T_LAST_GNSS = 0
@@ -146,7 +162,8 @@ def _propagate(nav, P, Phi_acc, misc, cfg, active):
     if dt <= 0.0:
         return
     f = misc[M_FSUM:M_FSUM + 3] / dt
-    F = system_matrix(nav, f, cfg[C_TAU_G], cfg[C_TAU_A])
+    w = misc[M_WSUM:M_WSUM + 3] / dt
+    F = system_matrix(nav, f, w, cfg[C_TAU_G], cfg[C_TAU_A], cfg[C_TAU_GB])
     for i in range(N_STATES):
         if active[i] == 0.0:
             F[i, :] = 0.0
@@ -158,6 +175,8 @@ def _propagate(nav, P, Phi_acc, misc, cfg, active):
         qc[ATT + i] = cfg[C_Q_ATT] * active[ATT + i]
         qc[BG + i] = cfg[C_Q_BG] * active[BG + i]
         qc[BA + i] = cfg[C_Q_BA] * active[BA + i]
+        qc[SG + i] = cfg[C_Q_SG] * active[SG + i]
+        qc[GB + i] = (cfg[C_Q_GB_H] if i < 2 else cfg[C_Q_GB_V]) * active[GB + i]
     Phi, Qd = discretize_diag(F, qc, dt)
     misc[M_GRAVITY] = gravity(nav[7], nav[9])
     propagate(P, Phi, Qd)
@@ -168,6 +187,7 @@ def _propagate(nav, P, Phi_acc, misc, cfg, active):
     misc[M_DT_ACC] = 0.0
     for i in range(3):
         misc[M_FSUM + i] = 0.0
+        misc[M_WSUM + i] = 0.0
 
 
 @njit(cache=True)
@@ -271,7 +291,7 @@ def filter_block(t, dt, gyro, acc, gnss, air, nav, prev, P, bias, active, misc, 
     """Run one block.  Inputs: IMU ``t, dt`` (N,), ``gyro`` (N,3) rad/s, ``acc`` (N,3) m/s^2;
     ``gnss`` (M, 12): t, lat, lon, alt, vn, ve, vd, std_n, std_e, std_d, vel_std, unused;
     ``air`` (A, 3): t, TAS (m/s), barometric height (m, ellipsoidal-referred).  Persistent
-    state (in place): ``nav`` (10), ``prev`` (6: previous dtheta, dv), ``P`` (15,15), ``bias``
+    state (in place): ``nav`` (10), ``prev`` (6: previous dtheta, dv), ``P`` (21,21), ``bias``
     (6), ``misc``, ``Phi_acc``/``P_minus`` (smoother bookkeeping).  Outputs: ``sol`` (N, 21),
     ``inn``, ``bias_out``, ``ev`` and the smoother arrays ``sm_*``; ``counts`` receives the
     rows written: [inn, bias, ev, smoother]."""
@@ -301,7 +321,7 @@ def filter_block(t, dt, gyro, acc, gnss, air, nav, prev, P, bias, active, misc, 
         tk = t[k]
         dtk = dt[k]
         for i in range(3):
-            omega[i] = gyro[k, i] - bias[i]
+            omega[i] = (gyro[k, i] - bias[i]) / (1.0 + bias[6 + i])
             dth[i] = omega[i] * dtk
             dvb[i] = (acc[k, i] - bias[3 + i]) * dtk
         if not math.isnan(nav[7]):
@@ -310,6 +330,7 @@ def filter_block(t, dt, gyro, acc, gnss, air, nav, prev, P, bias, active, misc, 
             prev[i] = dth[i]
             prev[3 + i] = dvb[i]
             misc[M_FSUM + i] += dvb[i]
+            misc[M_WSUM + i] += dth[i]
             misc[M_LAST_OMEGA + i] = omega[i]
         misc[M_DT_ACC] += dtk
         # stillness: angular rate and specific-force magnitude both close to rest
@@ -379,7 +400,7 @@ def filter_block(t, dt, gyro, acc, gnss, air, nav, prev, P, bias, active, misc, 
                 for i in range(3):
                     std[i] = gnss[ig, 7 + i]
                 m = gnss_position(nav, gnss[ig, 1], gnss[ig, 2], gnss[ig, 3], std, dstd, lever,
-                                  tk - tg, y, H, r)
+                                  tk - tg, bias[9:12], y, H, r)
                 if m > 0:
                     ok, n_inn, n_ev = _update(tg, SRC_GNSS_POS, m, y, H, r, x, P, active, gates, cfg, misc,
                                               not pending, inn, n_inn, ev, n_ev)

@@ -17,7 +17,7 @@ import numpy as np
 from kinsreplay import channels
 from kinsreplay.errors import ConfigError
 from kinsreplay.nav import _filter_kernels as K  # noqa: N812
-from kinsreplay.nav._error_state import ATT, BA, BG, N_STATES, POS, VEL
+from kinsreplay.nav._error_state import ATT, BA, BG, GB, N_SENSOR, N_STATES, POS, SG, VEL
 from kinsreplay.nav.interfaces import BlockResult, InitialState
 from kinsreplay.nav.kalman import gate_thresholds
 from kinsreplay.nav.measurements import (
@@ -42,8 +42,8 @@ SOLUTION_FIELDS = ("time_s", "lat_rad", "lon_rad", "alt_m", "vn_mps", "ve_mps", 
 #: active error states per estimator (see nav/_filter_kernels.py)
 ACTIVE = {
     "full": np.ones(N_STATES),
-    "paper": np.array([1, 1, 0, 1, 1, 1, 1, 1, 1, 0, 0, 0, 0, 0, 0], dtype=float),
-    "baro": np.array([0, 0, 1, 1, 1, 1, 1, 1, 0, 0, 0, 0, 0, 0, 0], dtype=float),
+    "paper": np.array([1, 1, 0, 1, 1, 1, 1, 1, 1] + [0] * 12, dtype=float),
+    "baro": np.array([0, 0, 1, 1, 1, 1, 1, 1, 0] + [0] * 12, dtype=float),
 }
 
 
@@ -117,9 +117,17 @@ class FusionMode:
             cfg[K.C_Q_VEL] = (bi["velocity_rw_mpsh"] / 60.0) ** 2
         cfg[K.C_Q_BG] = 2.0 * bg ** 2 / sg["bias_corr_time_s"]
         cfg[K.C_Q_BA] = 2.0 * ba ** 2 / sa["bias_corr_time_s"]
-        cfg[K.C_Q_POS] = 0.0
-        h_std = math.hypot(sn["pos_noise_h_m"], sn["pos_corr_sigma_m"])
-        v_std = math.hypot(sn["pos_noise_v_m"], sn["pos_corr_sigma_m"])
+        cfg[K.C_Q_POS] = ig["position_psd_m2ps"] if estimator != "baro" else 0.0
+        gnss_states = estimator == "full" and ig["estimate_gnss_bias"]
+        scale_states = estimator == "full" and ig["estimate_gyro_scale"]
+        corr = sn["pos_corr_sigma_m"]
+        # white part only when the correlated part is a state, else both in R
+        h_std = sn["pos_noise_h_m"] if gnss_states else math.hypot(sn["pos_noise_h_m"], corr)
+        v_std = sn["pos_noise_v_m"] if gnss_states else math.hypot(sn["pos_noise_v_m"], corr)
+        cfg[K.C_TAU_GB] = sn["pos_corr_time_s"]
+        cfg[K.C_Q_GB_H] = 2.0 * corr ** 2 / sn["pos_corr_time_s"]
+        cfg[K.C_Q_GB_V] = 2.0 * corr ** 2 / sn["pos_corr_time_s"]
+        cfg[K.C_Q_SG] = (ig["gyro_scale_rw_ppm_per_sqrth"] * 1e-6 / 60.0) ** 2
         cfg[K.C_POS_STD_H] = ig["gnss_pos_std_h_m"] or h_std
         cfg[K.C_POS_STD_V] = ig["gnss_pos_std_v_m"] or v_std
         cfg[K.C_VEL_STD] = ig["gnss_vel_std_mps"] or sn["vel_noise_mps"]
@@ -168,10 +176,13 @@ class FusionMode:
         self.nav[8] = initial.lon_rad
         self.nav[9] = initial.alt_m
         self.prev = np.zeros(6)
-        self.bias = np.zeros(6)
+        self.bias = np.zeros(N_SENSOR)
         b0 = _finite(initial.gyro_bias_rps)
         self.bias[0:3] = np.where(np.isfinite(b0), b0, 0.0)
         self.active = ACTIVE[estimator].copy()
+        if estimator == "full":
+            self.active[SG:SG + 3] = float(scale_states)
+            self.active[GB:GB + 3] = float(gnss_states)
         att_std = _finite(initial.att_std_rad)
         level_key = bi["init_level_std_deg"] if estimator == "baro" else ig["init_level_std_deg"]
         level = np.nanmax(att_std[:2]) if np.any(np.isfinite(att_std[:2])) else level_key * DEG
@@ -186,6 +197,8 @@ class FusionMode:
             P[VEL + i, VEL + i] = vel_std ** 2
             P[BG + i, BG + i] = (ig["init_gyro_bias_std_dph"] * DEG / 3600.0) ** 2
             P[BA + i, BA + i] = (ig["init_acc_bias_std_mg"] * 1e-3 * 9.80665) ** 2
+            P[SG + i, SG + i] = (config["sensors"]["gyro"]["scale_factor_ppm"] * 1e-6) ** 2
+            P[GB + i, GB + i] = corr ** 2
         P[ATT, ATT] = P[ATT + 1, ATT + 1] = level ** 2
         P[ATT + 2, ATT + 2] = heading_std ** 2
         self.misc = np.zeros(K.N_MISC)
@@ -351,7 +364,9 @@ class FusionMode:
             "other_rejected": int(m[K.M_N_REJ_OTHER]),
             "imu_samples": self.counts["imu_samples"],
             "gyro_bias_final_dph": [round(float(v) * 3600.0 / DEG, 3) for v in self.bias[:3]],
-            "acc_bias_final_mg": [round(float(v) / 9.80665e-3, 4) for v in self.bias[3:]],
+            "acc_bias_final_mg": [round(float(v) / 9.80665e-3, 4) for v in self.bias[3:6]],
+            "gyro_scale_final_ppm": [round(float(v) * 1e6, 1) for v in self.bias[6:9]],
+            "gnss_error_final_m": [round(float(v), 3) for v in self.bias[9:12]],
         }
         if self.smoother is not None:
             md["smoother_epochs"] = self.smoother.epochs

@@ -45,7 +45,7 @@ def heading_reset(nav: np.ndarray, P: np.ndarray, vel: np.ndarray, heading_std: 
 
     ``vel`` is the GNSS NED velocity (m/s).  Rotates q_nb about the NED down axis by the
     difference between the track and the current heading, sets the velocity to ``vel``, resets
-    the velocity and heading rows/columns of ``P`` (15 x 15) to ``vel_std^2`` and
+    the velocity and heading rows/columns of ``P`` (21 x 21) to ``vel_std^2`` and
     ``heading_std^2`` (rad).  Returns the applied heading change (rad, wrapped to (-pi, pi]).
     """
     _, _, psi = quat_to_euler(nav[0:4])

@@ -8,10 +8,12 @@ velocities (and, with ``ins_gnss.paper_use_position``, coordinates).  No sensor-
 the gyro drift is absorbed by the attitude process noise ``paper_attitude_rw_dpsh``, so errors
 grow fast in GNSS outages, as the paper reports (240 m in 1 min).
 
-``estimator="full"`` (default; the paper's "future work"): the 15-state closed-loop error-state
-EKF of Groves (2013) ch. 14 / Titterton & Weston ch. 12 (:mod:`kinsreplay.nav._error_state`):
+``estimator="full"`` (default; the paper's "future work"): the closed-loop error-state EKF of
+Groves (2013) ch. 14 / Titterton & Weston ch. 12 (:mod:`kinsreplay.nav._error_state`):
 position, velocity, attitude errors, gyro and accelerometer biases (first-order Gauss-Markov,
-process noise from ``[sensors.gyro]``/``[sensors.accel]``), GNSS position with antenna lever arm
+process noise from ``[sensors.gyro]``/``[sensors.accel]``), gyro scale-factor errors and the
+time-correlated GNSS position error (both optional, on by default: 21 states), GNSS position
+with antenna lever arm
 and velocity (R from each fix's ``pos_std_*``/``vel_std_mps`` when present), optional
 non-holonomic constraint, zero-velocity updates when standing still, chi-square gating.
 

@@ -23,7 +23,7 @@ import math
 import numpy as np
 from numba import njit
 
-from kinsreplay.nav._error_state import ATT, BG, POS, VEL
+from kinsreplay.nav._error_state import ATT, BG, GB, POS, SG, VEL
 from kinsreplay.nav.attitude import quat_to_dcm, skew
 from kinsreplay.nav.earth import radii
 
@@ -38,14 +38,16 @@ SRC_MAG_HEADING = 6
 
 @njit(cache=True)
 def gnss_position(nav: np.ndarray, lat: float, lon: float, alt: float, std: np.ndarray,
-                  default_std: np.ndarray, lever: np.ndarray, back_dt: float,
+                  default_std: np.ndarray, lever: np.ndarray, back_dt: float, gnss_err: np.ndarray,
                   y: np.ndarray, H: np.ndarray, r: np.ndarray) -> int:
     """GNSS antenna position (geodetic, rad, m) against the INS position plus lever arm.
 
     ``lever`` is the antenna position in the body frame (FRD, m); ``std`` the fix's own 1-sigma
     N, E, D (m, NaN when unknown -> ``default_std``); ``back_dt`` (s) is how far the IMU epoch
     lies after the fix's time of validity (the INS position is moved back by ``v * back_dt``).
-    Residual in NED metres; ``H = [I, 0, -[(C l) x], 0, 0]``.
+    ``gnss_err`` (N, E, D m) is the running estimate of the time-correlated GNSS error, removed
+    from the fix.  Residual in NED metres; ``H = [I, 0, -[(C l) x], 0 ..., -I]`` (the last block
+    on the GNSS error states).
     """
     if not (math.isfinite(lat) and math.isfinite(lon) and math.isfinite(alt)):
         return 0
@@ -53,13 +55,14 @@ def gnss_position(nav: np.ndarray, lat: float, lon: float, alt: float, std: np.n
     cl = C @ lever
     h = nav[9]
     RM, RN = radii(nav[7])
-    y[0] = (nav[7] - lat) * (RM + h) + cl[0] - nav[4] * back_dt
-    y[1] = (nav[8] - lon) * (RN + h) * math.cos(nav[7]) + cl[1] - nav[5] * back_dt
-    y[2] = -(nav[9] - alt) + cl[2] - nav[6] * back_dt
+    y[0] = (nav[7] - lat) * (RM + h) + cl[0] - nav[4] * back_dt + gnss_err[0]
+    y[1] = (nav[8] - lon) * (RN + h) * math.cos(nav[7]) + cl[1] - nav[5] * back_dt + gnss_err[1]
+    y[2] = -(nav[9] - alt) + cl[2] - nav[6] * back_dt + gnss_err[2]
     H[:3, :] = 0.0
     S = skew(cl)
     for i in range(3):
         H[i, POS + i] = 1.0
+        H[i, GB + i] = -1.0
         for j in range(3):
             H[i, ATT + j] = -S[i, j]
         s = std[i] if (math.isfinite(std[i]) and std[i] > 0.0) else default_std[i]
@@ -74,8 +77,8 @@ def gnss_velocity(nav: np.ndarray, vel: np.ndarray, std: float, default_std: flo
     """GNSS antenna velocity (NED, m/s) against ``v + C (omega x l)``.
 
     ``omega_b`` is the body angular rate (rad/s, FRD, bias-corrected).  ``H`` has I on the
-    velocity error, ``-[(C (omega x l)) x]`` on the attitude error and ``-C [l x]`` on the gyro
-    bias.
+    velocity error, ``-[(C (omega x l)) x]`` on the attitude error, ``-C [l x]`` on the gyro
+    bias and ``-C [l x] diag(omega)`` on the gyro scale-factor error.
     """
     if not (math.isfinite(vel[0]) and math.isfinite(vel[1]) and math.isfinite(vel[2])):
         return 0
@@ -92,6 +95,7 @@ def gnss_velocity(nav: np.ndarray, vel: np.ndarray, std: float, default_std: flo
         for j in range(3):
             H[i, ATT + j] = -S[i, j]
             H[i, BG + j] = -CL[i, j]
+            H[i, SG + j] = -CL[i, j] * omega_b[j]
         r[i] = s * s
     return 3
 

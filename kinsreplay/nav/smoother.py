@@ -9,10 +9,10 @@ every ``smoother_store_interval_s`` (so outages are bridged by stored epochs too
 ``t_j``, the transition ``Phi_j`` from epoch j-1 (after feedback) to epoch j, the prior
 covariance ``P_j^-``, the posterior ``P_j^+`` and the update ``x_j`` (the error of the forward
 trajectory just before feedback; zero where nothing was measured).  That is
-``3 * 225 + 16`` float64 = 5.5 kB per epoch; a 1-hour recording with 10 Hz GNSS has about
-36 000 epochs = **199 MB**, written block by block to temporary ``.npy`` files, so the RAM held
-by the smoother is one block's share (about 0.55 MB per second of recording at 10 Hz) during
-the forward pass and during the backward pass.
+``3 * 21^2 + 22`` float64 = 10.8 kB per epoch (21 error states); a 1-hour recording with
+10 Hz GNSS has about 36 000 epochs = **389 MB** on disk, written block by block to temporary
+``.npy`` files, so the RAM held by the smoother is one block's share (about 1.1 MB per second
+of recording at 10 Hz) during the forward pass and during the backward pass.
 
 Backward pass (:func:`_backward_kernel`), with ``s_j`` the smoothed error of the forward
 trajectory *after* the feedback at j (its value just before is ``s_j + x_j``)::
@@ -25,8 +25,8 @@ trajectory *after* the feedback at j (its value just before is ``s_j + x_j``)::
 The smoothed solution at a forward solution epoch t between stored epochs j and j+1
 (:meth:`RtsSmoother.apply`) corrects the forward record by the error interpolated linearly in
 time between ``s_j`` (at t_j) and ``s_{j+1} + x_{j+1}`` (at t_{j+1}); its 1-sigma fields are
-interpolated from ``Ps`` likewise.  Kept per epoch after the backward pass: 2 x 15 errors and
-16 variances (0.4 kB; 14 MB for the hour).
+interpolated from ``Ps`` likewise.  Kept in RAM per epoch after the backward pass: 2 x 21 errors
+and 22 variances (0.5 kB; 18 MB for the hour).
 """
 
 from __future__ import annotations
@@ -42,7 +42,7 @@ from kinsreplay.nav._error_state import ATT, N_STATES, POS, VEL
 from kinsreplay.nav.attitude import euler_to_quat, quat_from_rotvec, quat_mul, quat_normalize, quat_to_euler
 from kinsreplay.nav.earth import radii
 
-_N_VAR = 16  # diag of P (15) + cov(psi_N, psi_E)
+_N_VAR = N_STATES + 1  # diag of P + cov(psi_N, psi_E)
 
 
 @njit(cache=True)
@@ -54,7 +54,7 @@ def _backward_kernel(phi: np.ndarray, pm: np.ndarray, pp: np.ndarray, x: np.ndar
 
     ``s_next``/``ps_next`` (in place) carry the smoothed error and covariance of the epoch after
     the block (``have_next`` False at the very end); ``phi_next``, ``pm_next``, ``x_next`` are
-    that epoch's stored transition, prior and update.  Writes ``s_out`` (J, 15) and
+    that epoch's stored transition, prior and update.  Writes ``s_out`` (J, 21) and
     ``var_out`` (J, 16) for the block's epochs.
     """
     J = phi.shape[0]
@@ -84,7 +84,7 @@ def _backward_kernel(phi: np.ndarray, pm: np.ndarray, pp: np.ndarray, x: np.ndar
         s_out[j] = s
         for i in range(n):
             var_out[j, i] = Ps[i, i]
-        var_out[j, 15] = Ps[ATT, ATT + 1]
+        var_out[j, N_STATES] = Ps[ATT, ATT + 1]
         s_next[:] = s
         ps_next[:, :] = Ps
         phi_next[:, :] = phi[j]
@@ -136,8 +136,8 @@ def _apply_kernel(t: np.ndarray, sol: np.ndarray, te: np.ndarray, s_plus: np.nda
             out[k, 13 + i] = math.sqrt(max(vv[VEL + i], 0.0)) if math.isfinite(sol[k, 13 + i]) else np.nan
         ch = math.cos(head)
         sh = math.sin(head)
-        var_r = ch * ch * vv[ATT] + 2.0 * ch * sh * vv[15] + sh * sh * vv[ATT + 1]
-        var_p = sh * sh * vv[ATT] - 2.0 * ch * sh * vv[15] + ch * ch * vv[ATT + 1]
+        var_r = ch * ch * vv[ATT] + 2.0 * ch * sh * vv[N_STATES] + sh * sh * vv[ATT + 1]
+        var_p = sh * sh * vv[ATT] - 2.0 * ch * sh * vv[N_STATES] + ch * ch * vv[ATT + 1]
         out[k, 16] = math.sqrt(max(var_r, 0.0))
         out[k, 17] = math.sqrt(max(var_p, 0.0))
         out[k, 18] = math.sqrt(max(vv[ATT + 2], 0.0)) if math.isfinite(sol[k, 18]) else np.nan
