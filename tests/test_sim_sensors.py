@@ -223,3 +223,18 @@ def test_gnss_dropouts_and_latency() -> None:
     s = rec.trajectory.states(g["time_s"] - 0.05)
     dn = (g["lat_rad"] - s.lat) * 6_362_000.0
     assert np.std(dn) < 2.0 and abs(np.mean(dn)) < 0.3
+
+
+@pytest.mark.parametrize(("qnh", "d_t"), [(99_500.0, 15.0), (103_000.0, -20.0), (101_325.0, 0.0)])
+def test_non_standard_day_is_hydrostatic(qnh: float, d_t: float) -> None:
+    """Static pressure of a non-standard day against an independent integration of
+    dp/dH = -p g0 / (R (T_std(H) + dT)) from p(0) = QNH."""
+    from scipy.integrate import solve_ivp
+
+    from kinsreplay.nav import atmosphere as atm
+    from kinsreplay.sim.pressure import static_pressure
+
+    H = np.array([0.0, 150.0, 1500.0, 6000.0])
+    sol = solve_ivp(lambda h, y: -y * atm.G0 / (atm.R_AIR * (atm.temperature(h) + d_t)), (0.0, 6000.0), [qnh],
+                    t_eval=H, rtol=1e-12, atol=1e-9)
+    np.testing.assert_allclose(static_pressure(H, qnh, d_t), sol.y[0], atol=1e-6)
