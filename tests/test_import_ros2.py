@@ -15,19 +15,44 @@ from kinsreplay.importers.report import SourceReport
 from kinsreplay.importers.ros2 import Ros2Topics, plan_ros2, read_ros2
 
 SEP = "\n" + "=" * 80 + "\n"
-HEADER = "MSG: std_msgs/Header\nbuiltin_interfaces/Time stamp\nstring frame_id" + SEP + \
-    "MSG: builtin_interfaces/Time\nint32 sec\nuint32 nanosec"
+HEADER = (
+    "MSG: std_msgs/Header\nbuiltin_interfaces/Time stamp\nstring frame_id"
+    + SEP
+    + "MSG: builtin_interfaces/Time\nint32 sec\nuint32 nanosec"
+)
 VEC3 = "MSG: geometry_msgs/Vector3\nfloat64 x\nfloat64 y\nfloat64 z"
-IMU_DEF = ("std_msgs/Header header\ngeometry_msgs/Quaternion orientation\nfloat64[9] orientation_covariance\n"
-           "geometry_msgs/Vector3 angular_velocity\nfloat64[9] angular_velocity_covariance\n"
-           "geometry_msgs/Vector3 linear_acceleration\nfloat64[9] linear_acceleration_covariance"
-           + SEP + HEADER + SEP + "MSG: geometry_msgs/Quaternion\nfloat64 x\nfloat64 y\nfloat64 z\nfloat64 w"
-           + SEP + VEC3)
-FIX_DEF = ("std_msgs/Header header\nsensor_msgs/NavSatStatus status\nfloat64 latitude\nfloat64 longitude\n"
-           "float64 altitude\nfloat64[9] position_covariance\nuint8 position_covariance_type"
-           + SEP + HEADER + SEP + "MSG: sensor_msgs/NavSatStatus\nint8 status\nuint16 service")
-MAG_DEF = ("std_msgs/Header header\ngeometry_msgs/Vector3 magnetic_field\n"
-           "float64[9] magnetic_field_covariance" + SEP + HEADER + SEP + VEC3)
+IMU_DEF = (
+    "std_msgs/Header header\ngeometry_msgs/Quaternion orientation\nfloat64[9] orientation_covariance\n"
+    "geometry_msgs/Vector3 angular_velocity\nfloat64[9] angular_velocity_covariance\n"
+    "geometry_msgs/Vector3 linear_acceleration\nfloat64[9] linear_acceleration_covariance"
+    + SEP
+    + HEADER
+    + SEP
+    + "MSG: geometry_msgs/Quaternion\nfloat64 x\nfloat64 y\nfloat64 z\nfloat64 w"
+    + SEP
+    + VEC3
+)
+FIX_DEF = (
+    "std_msgs/Header header\nsensor_msgs/NavSatStatus status\nfloat64 latitude\nfloat64 longitude\n"
+    "float64 altitude\nfloat64[9] position_covariance\nuint8 position_covariance_type"
+    + SEP
+    + HEADER
+    + SEP
+    + "MSG: sensor_msgs/NavSatStatus\nint8 status\nuint16 service"
+)
+MAG_DEF = (
+    "std_msgs/Header header\ngeometry_msgs/Vector3 magnetic_field\n"
+    "float64[9] magnetic_field_covariance" + SEP + HEADER + SEP + VEC3
+)
+TWIST_DEF = (
+    "std_msgs/Header header\ngeometry_msgs/Twist twist"
+    + SEP
+    + HEADER
+    + SEP
+    + "MSG: geometry_msgs/Twist\ngeometry_msgs/Vector3 linear\ngeometry_msgs/Vector3 angular"
+    + SEP
+    + VEC3
+)
 PRESS_DEF = "std_msgs/Header header\nfloat64 fluid_pressure\nfloat64 variance" + SEP + HEADER
 
 T0 = 1_700_000_000_000_000_000  # ns
@@ -50,34 +75,88 @@ def write_bag(path, n_imu=300, extra_imu_topic=False):
         s_fix = w.register_msgdef("sensor_msgs/msg/NavSatFix", FIX_DEF)
         s_mag = w.register_msgdef("sensor_msgs/msg/MagneticField", MAG_DEF)
         s_p = w.register_msgdef("sensor_msgs/msg/FluidPressure", PRESS_DEF)
+        s_tw = w.register_msgdef("geometry_msgs/msg/TwistStamped", TWIST_DEF)
         z9 = [0.0] * 9
         for i in range(n_imu):
             ns = T0 + i * 5_000_000
-            w.write_message("/imu/data", s_imu, {
-                "header": _hdr(ns), "orientation": {"x": 0.0, "y": 0.0, "z": 0.0, "w": 1.0},
-                "orientation_covariance": z9, "angular_velocity": _v(0.1, 0.2, 0.3),
-                "angular_velocity_covariance": z9, "linear_acceleration": _v(0.5, -0.25, 9.81),
-                "linear_acceleration_covariance": z9}, log_time=ns + 1_000_000)
+            w.write_message(
+                "/imu/data",
+                s_imu,
+                {
+                    "header": _hdr(ns),
+                    "orientation": {"x": 0.0, "y": 0.0, "z": 0.0, "w": 1.0},
+                    "orientation_covariance": z9,
+                    "angular_velocity": _v(0.1, 0.2, 0.3),
+                    "angular_velocity_covariance": z9,
+                    "linear_acceleration": _v(0.5, -0.25, 9.81),
+                    "linear_acceleration_covariance": z9,
+                },
+                log_time=ns + 1_000_000,
+            )
             if extra_imu_topic:
-                w.write_message("/imu/other", s_imu, {
-                    "header": _hdr(ns), "orientation": {"x": 0.0, "y": 0.0, "z": 0.0, "w": 1.0},
-                    "orientation_covariance": z9, "angular_velocity": _v(0, 0, 0),
-                    "angular_velocity_covariance": z9, "linear_acceleration": _v(0, 0, 0),
-                    "linear_acceleration_covariance": z9}, log_time=ns + 1_000_000)
+                w.write_message(
+                    "/imu/other",
+                    s_imu,
+                    {
+                        "header": _hdr(ns),
+                        "orientation": {"x": 0.0, "y": 0.0, "z": 0.0, "w": 1.0},
+                        "orientation_covariance": z9,
+                        "angular_velocity": _v(0, 0, 0),
+                        "angular_velocity_covariance": z9,
+                        "linear_acceleration": _v(0, 0, 0),
+                        "linear_acceleration_covariance": z9,
+                    },
+                    log_time=ns + 1_000_000,
+                )
             if i % 20 == 0:
                 status = -1 if i == 20 else 0
-                w.write_message("/fix", s_fix, {
-                    "header": _hdr(ns), "status": {"status": status, "service": 1},
-                    "latitude": 55.75, "longitude": 37.6, "altitude": 150.0,
-                    "position_covariance": [4.0, 0, 0, 0, 9.0, 0, 0, 0, 16.0],
-                    "position_covariance_type": 2}, log_time=ns + 2_000_000)
-                w.write_message("/mag", s_mag, {"header": _hdr(ns), "magnetic_field": _v(2e-5, 1e-6, -4.5e-5),
-                                                "magnetic_field_covariance": z9}, log_time=ns + 2_000_000)
+                w.write_message(
+                    "/fix",
+                    s_fix,
+                    {
+                        "header": _hdr(ns),
+                        "status": {"status": status, "service": 1},
+                        "latitude": 55.75,
+                        "longitude": 37.6,
+                        "altitude": 150.0,
+                        "position_covariance": [4.0, 0, 0, 0, 9.0, 0, 0, 0, 16.0],
+                        "position_covariance_type": 2,
+                    },
+                    log_time=ns + 2_000_000,
+                )
+                if i != 40:  # one fix without a velocity
+                    w.write_message(
+                        "/vel",
+                        s_tw,
+                        {
+                            "header": _hdr(ns + 10_000_000),
+                            "twist": {"linear": _v(3.0, 4.0, 0.5), "angular": _v(0, 0, 0)},
+                        },
+                        log_time=ns + 3_000_000,
+                    )
+                w.write_message(
+                    "/mag",
+                    s_mag,
+                    {
+                        "header": _hdr(ns),
+                        "magnetic_field": _v(2e-5, 1e-6, -4.5e-5),
+                        "magnetic_field_covariance": z9,
+                    },
+                    log_time=ns + 2_000_000,
+                )
             if i % 10 == 0:
-                w.write_message("/static", s_p, {"header": _hdr(ns), "fluid_pressure": 101325.0 - i,
-                                                 "variance": 0.0}, log_time=ns + 2_000_000)
-                w.write_message("/pitot", s_p, {"header": _hdr(ns + 1_000_000), "fluid_pressure": 101500.0,
-                                                "variance": 0.0}, log_time=ns + 3_000_000)
+                w.write_message(
+                    "/static",
+                    s_p,
+                    {"header": _hdr(ns), "fluid_pressure": 101325.0 - i, "variance": 0.0},
+                    log_time=ns + 2_000_000,
+                )
+                w.write_message(
+                    "/pitot",
+                    s_p,
+                    {"header": _hdr(ns + 1_000_000), "fluid_pressure": 101500.0, "variance": 0.0},
+                    log_time=ns + 3_000_000,
+                )
         w.finish()
 
 
@@ -94,8 +173,13 @@ def test_frames_units_and_time(tmp_path):
     bag = tmp_path / "bag.mcap"
     write_bag(bag)
     ch, rep, plan = _read(bag, Ros2Topics(pressure="/static", total_pressure="/pitot"))
-    assert plan.chosen == {"imu": "/imu/data", "gnss": "/fix", "mag": "/mag", "pressure": "/static",
-                           "total_pressure": "/pitot"}
+    assert plan.chosen == {
+        "imu": "/imu/data",
+        "gnss": "/fix",
+        "mag": "/mag",
+        "pressure": "/static",
+        "total_pressure": "/pitot",
+    }
     imu = ch[channels.IMU]
     assert imu.size == 300 and imu["time_s"][0] == 0.0
     np.testing.assert_allclose(imu["dt_s"], 0.005, atol=1e-12)
@@ -146,8 +230,9 @@ def bag_bytes(tmp_path_factory):
 @given(data=st.data())
 def test_corrupted_bag_gives_records_or_input_error(tmp_path, bag_bytes, data):
     cut = data.draw(st.integers(min_value=0, max_value=len(bag_bytes)))
-    flips = data.draw(st.lists(st.tuples(st.integers(0, len(bag_bytes) - 1), st.integers(1, 255)),
-                               max_size=4))
+    flips = data.draw(
+        st.lists(st.tuples(st.integers(0, len(bag_bytes) - 1), st.integers(1, 255)), max_size=4)
+    )
     raw = bytearray(bag_bytes[:cut])
     for pos, x in flips:
         if pos < len(raw):
@@ -160,3 +245,16 @@ def test_corrupted_bag_gives_records_or_input_error(tmp_path, bag_bytes, data):
         return
     for recs in ch.values():
         assert (np.diff(recs["time_s"]) > 0).all() and (recs["time_s"] >= 0).all()
+
+
+def test_gnss_velocity_topic(tmp_path):
+    bag = tmp_path / "bag.mcap"
+    write_bag(bag, n_imu=100)
+    ch, rep, plan = _read(bag, Ros2Topics(pressure="/static", gnss_velocity="/vel"))
+    g = ch[channels.GNSS]
+    assert plan.chosen["gnss_velocity"] == "/vel" and g.size == 4  # fix 20 has no fix
+    # ENU (3, 4, 0.5) -> NED (4, 3, -0.5); stamps 10 ms apart match; the fix at i = 40 has none
+    assert (g["vn_mps"][0], g["ve_mps"][0], g["vd_mps"][0]) == (4.0, 3.0, -0.5)
+    assert np.isnan(g["vn_mps"][1]) and g["vn_mps"][2] == 4.0
+    assert "3 of 4 fixes" in rep.notes["gnss velocity"]
+    assert "gnss_velocity" not in plan_ros2(bag, Ros2Topics(pressure="/static")).chosen

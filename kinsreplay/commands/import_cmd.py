@@ -316,6 +316,10 @@ def ros2_command(
         str | None,
         typer.Option("--topic-total-pressure", help="FluidPressure topic of total (pitot) pressure, if any."),
     ] = None,
+    topic_gnss_velocity: Annotated[
+        str | None,
+        typer.Option("--topic-gnss-velocity", help="geometry_msgs/msg/TwistStamped GNSS velocity (ENU)."),
+    ] = None,
     output: Out = None,
     into: Into = None,
     replace: Replace = False,
@@ -336,6 +340,7 @@ def ros2_command(
             mag=topic_mag,
             pressure=topic_pressure,
             total_pressure=topic_total_pressure,
+            gnss_velocity=topic_gnss_velocity,
         ),
     )
     stream = ((topic, recs, src) for topic, recs in read_ros2(bag, plan, src))

@@ -11,7 +11,10 @@ has exactly one topic of it):
   (ellipsoidal, as NavSatFix defines it), ``position_covariance`` (ENU, m^2) to the 1-sigma
   north = sqrt(cov[4]), east = sqrt(cov[0]), down = sqrt(cov[8]) unless its type is
   UNKNOWN; status -1 (no fix) is rejected; STATUS_FIX -> 1, SBAS/GBAS -> 2.  NavSatFix has no
-  velocity: NaN.
+  velocity: NaN unless a velocity topic is given (below).  The fixes are assembled at the end.
+- ``geometry_msgs/msg/TwistStamped`` (only with ``--topic-gnss-velocity``, e.g. the ``vel``
+  topic of nmea_navsat_driver): ENU linear velocity -> NED (vn = y, ve = x, vd = -z), given to
+  the fix with the nearest stamp within 0.05 s.
 - ``sensor_msgs/msg/MagneticField`` -> ``/mag``: tesla, FLU -> FRD.
 - ``sensor_msgs/msg/FluidPressure`` -> ``/air``: the static pressure topic (Pa); an optional
   second topic of total (pitot) pressure is interpolated linearly to the static times (NaN
@@ -46,7 +49,12 @@ TYPES = {
     "mag": "sensor_msgs/msg/MagneticField",
     "pressure": "sensor_msgs/msg/FluidPressure",
     "total_pressure": "sensor_msgs/msg/FluidPressure",
+    "gnss_velocity": "geometry_msgs/msg/TwistStamped",
 }
+#: kinds only taken when asked for by name (a type alone does not say what they are)
+EXPLICIT_ONLY = ("total_pressure", "gnss_velocity")
+#: a GNSS velocity is matched to the fix with the nearest stamp within this, s
+VELOCITY_MATCH_S = 0.05
 KINS_TOPIC = {"imu": channels.IMU, "gnss": channels.GNSS, "mag": channels.MAG, "pressure": channels.AIR}
 BLOCK_MESSAGES = 20000
 ORIGIN_WINDOW_NS = 2_000_000_000
@@ -68,6 +76,7 @@ class Ros2Topics:
     mag: str | None = None
     pressure: str | None = None
     total_pressure: str | None = None
+    gnss_velocity: str | None = None
 
 
 @dataclass
@@ -138,7 +147,7 @@ def plan_ros2(path: str | os.PathLike[str], asked: Ros2Topics) -> Ros2Plan:
             if topics[topic] != want_type:
                 raise InputError(f"{path}: topic {topic} is {topics[topic]}, not {want_type}")
             plan.chosen[kind] = topic
-        elif kind != "total_pressure":
+        elif kind not in EXPLICIT_ONLY:
             found = sorted(t for t, m in topics.items() if m == want_type and t not in plan.chosen.values()
                            and t != asked.total_pressure)
             if len(found) == 1:
@@ -209,15 +218,20 @@ def read_ros2(path: str | os.PathLike[str], plan: Ros2Plan,
             report.check()
             if row is not None:
                 rows[kind].append(row)
-            if kind in ("imu", "gnss", "mag") and len(rows[kind]) >= BLOCK_MESSAGES:
+            if kind in ("imu", "mag") and len(rows[kind]) >= BLOCK_MESSAGES:
                 yield KINS_TOPIC[kind], _records(kind, rows[kind], state[kind])
                 rows[kind] = []
     finally:
         f.close()
     report.read = number
-    for kind in ("imu", "gnss", "mag"):
+    for kind in ("imu", "mag"):
         if kind in rows and rows[kind]:
             yield KINS_TOPIC[kind], _records(kind, rows[kind], state[kind])
+    if "gnss" in rows and rows["gnss"]:
+        gnss = _records("gnss", rows["gnss"], state["gnss"])
+        if rows.get("gnss_velocity"):
+            _merge_velocity(gnss, rows["gnss_velocity"], report)
+        yield channels.GNSS, gnss
     if "pressure" in rows and rows["pressure"]:
         yield channels.AIR, _air(rows["pressure"], rows.get("total_pressure", []))
     report.notes["time origin"] = f"{origin} ns (ROS time of recording time 0)"
@@ -260,6 +274,9 @@ def _row(kind: str, msg: Any, log_time: int, origin: int, number: int, report: S
         if not (math.isfinite(vals[0]) and math.isfinite(vals[1]) and abs(msg.latitude) <= 90):
             report.reject("gnss: invalid position", number)
             return None
+    elif kind == "gnss_velocity":  # ENU linear velocity -> NED
+        v = msg.twist.linear
+        vals = (v.y, v.x, -v.z)
     else:
         vals = (float(msg.fluid_pressure),)
     if not all(math.isfinite(v) for v in vals[:6] if kind != "gnss"):
@@ -292,6 +309,24 @@ def _records(kind: str, rows: list[tuple], st: _TopicState) -> np.ndarray:
     out["time_s"] = t
     st.last_t = float(t[-1])
     return out
+
+
+def _merge_velocity(gnss: np.ndarray, velocity: list[tuple], report: SourceReport) -> None:
+    """Fill ``gnss`` vn/ve/vd from the velocity samples with the nearest stamp (within
+    :data:`VELOCITY_MATCH_S`); fixes without one keep NaN (counted in the notes)."""
+    v = np.asarray(velocity, dtype=np.float64)
+    tv = v[:, 0]
+    t = gnss["time_s"]
+    if tv.size == 1:
+        i = np.zeros(t.size, dtype=np.int64)
+    else:
+        j = np.clip(np.searchsorted(tv, t), 1, tv.size - 1)
+        i = np.where(np.abs(tv[j - 1] - t) <= np.abs(tv[j] - t), j - 1, j)
+    ok = np.abs(tv[i] - t) <= VELOCITY_MATCH_S
+    for col, k in (("vn_mps", 1), ("ve_mps", 2), ("vd_mps", 3)):
+        gnss[col] = np.where(ok, v[i, k], np.nan)
+    report.notes["gnss velocity"] = f"{int(ok.sum())} of {t.size} fixes matched a velocity within " \
+                                    f"{VELOCITY_MATCH_S} s"
 
 
 def _air(static: list[tuple], total: list[tuple]) -> np.ndarray:
