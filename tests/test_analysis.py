@@ -225,3 +225,22 @@ def test_accumulator_units_in_degrees() -> None:
     out = acc.errors()
     assert out["heading_deg"]["mean"] == pytest.approx(0.5)
     assert out["north_m"]["count"] == 0
+
+
+def test_attitude_only_reference_gives_attitude_errors_only() -> None:
+    t_ref = np.arange(0.0, 20.0, 0.1)
+    ref = _reference(t_ref)
+    for name in ("lat_rad", "lon_rad", "alt_m", "vn_mps", "ve_mps", "vd_mps"):
+        ref[name] = np.nan                   # a PX4 log without GNSS: attitude only
+    t = np.arange(0.0, 19.0, 0.005)
+    sol = _solution_from(_reference(t), 1.0, 0.5)
+    stream = ErrorStream(0.5)
+    stream.push_reference(ref)
+    acc = StatsAccumulator()
+    acc.push(stream.push_solution(sol)[1])
+    acc.push(stream.finish()[1])
+    e = acc.errors()
+    for name in ("horizontal_m", "north_m", "east_m", "down_m", "vn_mps", "ve_mps", "vd_mps"):
+        assert e[name]["count"] == 0 and e[name]["mean"] is None
+    assert e["heading_deg"]["count"] == len(t)
+    assert e["heading_deg"]["mean"] == pytest.approx(0.5, abs=1e-9)

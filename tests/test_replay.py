@@ -340,3 +340,51 @@ def test_interrupted_run_leaves_no_output(recording: Path, tmp_path: Path) -> No
                    _opts(mode="ins-gnss", rrd_path=out_dir / "x.rrd", smooth=True),
                    mode_factory=lambda o, c, i: Interrupting(make_mode(o, c, i)))
     assert list(out_dir.iterdir()) == []
+
+
+def test_stats_against_the_other_reference(ins_gnss_run, recording: Path, tmp_path: Path) -> None:
+    from kinsreplay.analysis.report import stats_from_file
+    from kinsreplay.replay.engine import run_replay
+
+    out, stats_truth, _ = ins_gnss_run
+    recomputed = stats_from_file(out, against="reference")
+    direct = run_replay(recording, tmp_path / "ref.mcap",
+                        _opts(mode="ins-gnss", gnss_outages=[(150.0, 30.0), (170.0, 20.0)],
+                              against="reference"))
+    assert recomputed["errors"] == direct["errors"]
+    assert recomputed["outages"] == direct["outages"]
+    # the MRK-32-like reference has its own 0.1 deg attitude noise: larger errors than against truth
+    assert recomputed["errors"]["roll_deg"]["std"] > stats_truth["errors"]["roll_deg"]["std"]
+
+
+def test_smooth_beats_forward_in_the_outage(recording: Path, tmp_path: Path, ins_gnss_run) -> None:
+    from kinsreplay.replay.engine import run_replay
+    from kinsreplay.store import McapReader
+
+    out = tmp_path / "smooth.mcap"
+    stats = run_replay(recording, out, _opts(mode="ins-gnss", smooth=True, against="truth",
+                                             gnss_outages=[(150.0, 30.0), (170.0, 20.0)]))
+    forward = ins_gnss_run[1]
+    assert stats["outages"][0]["max_horizontal_m"] < 0.5 * forward["outages"][0]["max_horizontal_m"]
+    with McapReader(out) as r:
+        topics = r.topics()
+        fwd = r.read("/nav/solution_forward")
+        sol = r.read(NAV_SOLUTION)
+    assert topics["/nav/solution_forward"].schema_name == "kins.NavSolution"
+    assert len(fwd) == len(sol) and np.array_equal(fwd["time_s"], sol["time_s"])
+    with McapReader(ins_gnss_run[0]) as r:
+        assert np.array_equal(r.read(NAV_SOLUTION)["lat_rad"], fwd["lat_rad"])   # forward = the plain run
+
+
+def test_aiding_gate_counts_rejections() -> None:
+    from kinsreplay.replay.engine import _AidGate
+
+    g = _AidGate(start_s=1.0)
+    recs = empty_records(GNSS, 7)
+    recs["time_s"] = [0.5, 1.1, 1.1, np.nan, 1.3, 1.2, 1.4]
+    kept = g(recs)
+    assert kept["time_s"].tolist() == [1.1, 1.3, 1.4]
+    assert (g.before_start, g.rejected, g.accepted) == (1, 3, 3)     # duplicate, NaN, out of order
+    later = empty_records(GNSS, 2)
+    later["time_s"] = [1.4, 1.5]                                      # 1.4 repeats the last block's
+    assert g(later)["time_s"].tolist() == [1.5] and g.rejected == 4
