@@ -4,7 +4,7 @@ Kornilov et al. (Trudy MAI 117, 2021) drove more than 35 km there and back from 
 (Arzamas, about 55.39 N 43.84 E) with the MRK-32 as reference.  This generator lays out a
 comparable road (:data:`ROUTE`): city streets with right-angle turns and traffic lights, a
 suburban road, a highway at 90 km/h with gentle curves, an exit to the checkpoint, a U-turn
-and the same road back (17.6 km each way), over hills with grades up to about 7 %.
+and the same road back (19.2 km each way), over hills with grades up to about 7 %.
 
 The road is built along its arc length s on a 0.25 m grid: curvature kappa(s) with
 raised-cosine turn-ins (C1, so heading is C2), heading psi(s) = integral of kappa, height from
