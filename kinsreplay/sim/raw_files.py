@@ -70,7 +70,7 @@ def write_raw_files(rec: Recording, folder: str | Path) -> list[Path]:
                                                       "p_total_pa": "%.4f", "t_air_c": "%.4f"}))
     mag = ch[MAG]
     cols = {"time_s": mag["time_s"], **{f"mag_{ax}_ut": mag[f"mag_{ax}_t"] * 1e6 for ax in "xyz"}}
-    out.append(_write_csv(folder / "mag.csv", cols, {k: "%.6f" if k == "time_s" else "%.6f" for k in cols}))
+    out.append(_write_csv(folder / "mag.csv", cols, dict.fromkeys(cols, "%.6f")))
 
     g = ch[GNSS]
     cols = {"time_s": g["time_s"], "lat_deg": g["lat_rad"] * DEG, "lon_deg": g["lon_rad"] * DEG,
