@@ -199,3 +199,21 @@ def test_ulog_gins_ros2_through_the_cli(tmp_path):
     assert res.exit_code == 0, res.output
     with McapReader(tmp_path / "r.mcap") as r:
         assert {t: i.count for t, i in r.topics().items()} == {"/imu": 40, "/gnss": 1, "/mag": 2, "/air": 4}
+
+
+def test_values_the_store_would_refuse_are_rejected_with_line_numbers(tmp_path):
+    p = tmp_path / "gnss.csv"
+    p.write_text("time_s,lat_deg,lon_deg,alt_m,vn_mps,ve_mps,vd_mps,fix,sats\n"
+                 "0,55,37,100,0,0,0,1,-3\n"
+                 "1,55,37,100,0,0,0,1.5,9\n"
+                 "1e12,55,37,100,0,0,0,1,9\n"
+                 "2,55,37,100,0,0,0,1,9\n")
+    out = tmp_path / "g.mcap"
+    res = _run("csv", "--gnss", p, "-o", out, "--json")
+    assert res.exit_code == 0, res.output
+    rejected = json.loads(res.stdout)["sources"][0]["rejected"]
+    assert rejected["sats is not a non-negative integer"]["first"] == [2]
+    assert rejected["fix is not a non-negative integer"]["first"] == [3]
+    assert rejected["time beyond 1e10 s (not representable as MCAP nanoseconds)"]["first"] == [4]
+    with McapReader(out) as r:
+        assert r.read(channels.GNSS)["time_s"].tolist() == [2.0]

@@ -17,6 +17,7 @@ import pyarrow as pa
 import pyarrow.csv as pacsv
 
 from kinsreplay.errors import InputError
+from kinsreplay.importers._limits import FIRST_DT_INTERVALS, MAX_TIME_S, TOO_LATE
 from kinsreplay.importers.report import SourceReport
 
 
@@ -156,8 +157,6 @@ def reject_rows(block: ColumnBlock, bad: np.ndarray, reason: str, report: Source
     return block
 
 
-#: the first sample's dt is the median of this many first intervals
-FIRST_DT_INTERVALS = 100
 
 
 def stream_rows(blocks: Iterable[tuple[int, bytes]], names: list[str], wanted: list[str],
@@ -177,6 +176,7 @@ def stream_rows(blocks: Iterable[tuple[int, bytes]], names: list[str], wanted: l
     for first_line, data in blocks:
         block = parse_block(data, first_line, names, wanted, report, whitespace=whitespace)
         block = validate(block)
+        block = reject_rows(block, block.columns[time_column] > MAX_TIME_S, TOO_LATE, report)
         t = block.columns[time_column]
         order_ok = t > np.maximum.accumulate(np.concatenate(([last_time], t[:-1])))
         block = reject_rows(block, ~order_ok, "time not after the previous sample", report)

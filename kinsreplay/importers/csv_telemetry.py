@@ -232,6 +232,12 @@ def _validate(block: ColumnBlock, spec: CsvSpec, report: SourceReport) -> Column
         block = reject_rows(block, np.abs(lat) > 90, "lat_deg outside [-90, 90]", report)
         lon = block.columns["lon_deg"]
         block = reject_rows(block, (lon < -180) | (lon > 360), "lon_deg outside [-180, 360]", report)
-    if spec.kind == "gnss" and "fix" in block.columns:
-        block = reject_rows(block, block.columns["fix"] == 0, "no fix (fix = 0)", report)
+    if spec.kind == "gnss":
+        for c in ("fix", "sats"):
+            if c in block.columns:
+                v = block.columns[c]
+                bad = ~np.isnan(v) & ~((v >= 0) & (v <= 1e6) & (v == np.round(v)))
+                block = reject_rows(block, bad, f"{c} is not a non-negative integer", report)
+        if "fix" in block.columns:
+            block = reject_rows(block, block.columns["fix"] == 0, "no fix (fix = 0)", report)
     return block

@@ -41,6 +41,7 @@ import numpy as np
 
 from kinsreplay import channels
 from kinsreplay.errors import InputError
+from kinsreplay.importers._limits import MAX_TIME_S, TOO_LATE
 from kinsreplay.importers._text import DEFAULT_BLOCK_BYTES, LineBlocks
 from kinsreplay.importers.report import SourceReport
 
@@ -473,6 +474,9 @@ def _records(epochs: list[_Epoch], opts: NmeaOptions, report: SourceReport, stat
             t = (utc - opts.time_base).total_seconds()
         if t < 0:
             report.reject("time before the recording start (negative time_s)", ep.line)
+            continue
+        if t > MAX_TIME_S:
+            report.reject(TOO_LATE, ep.line)
             continue
         if t <= state.last_time:
             report.reject("time not after the previous epoch", ep.line)

@@ -39,7 +39,7 @@ import numpy as np
 
 from kinsreplay import channels
 from kinsreplay.errors import InputError
-from kinsreplay.importers._columns import FIRST_DT_INTERVALS
+from kinsreplay.importers._limits import FIRST_DT_INTERVALS, MAX_TIME_S, TOO_LATE
 from kinsreplay.importers._resample import interp_with_gaps
 from kinsreplay.importers.report import SourceReport
 
@@ -255,6 +255,9 @@ def _row(kind: str, msg: Any, log_time: int, origin: int, number: int, report: S
         report.reject(f"{kind}: stamp not after the previous message", number)
         return None
     t = (ns - origin) * 1e-9
+    if t > MAX_TIME_S:
+        report.reject(f"{kind}: {TOO_LATE}", number)
+        return None
     if kind == "imu":
         w, a = msg.angular_velocity, msg.linear_acceleration
         vals = (w.x, -w.y, -w.z, a.x, -a.y, -a.z)

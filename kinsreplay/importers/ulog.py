@@ -43,6 +43,7 @@ import numpy as np
 
 from kinsreplay import channels
 from kinsreplay.errors import InputError
+from kinsreplay.importers._limits import MAX_TIME_S, TOO_LATE
 from kinsreplay.importers._resample import interp_with_gaps
 from kinsreplay.importers.report import SourceReport
 
@@ -186,6 +187,9 @@ def _clean(rec: np.ndarray, topic: str, report: SourceReport, counter: _MessageC
     counter.reject(report, topic, "no values", rows[allnan])
     keep = ~allnan
     t = rec["time_s"]
+    late = keep & ~(t <= MAX_TIME_S)
+    counter.reject(report, topic, TOO_LATE, rows[late])
+    keep &= ~late
     prev = np.maximum.accumulate(np.where(keep, t, -np.inf))
     prev = np.concatenate(([-np.inf], prev[:-1]))
     bad_t = keep & ~(t > prev)
