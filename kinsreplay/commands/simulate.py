@@ -38,6 +38,8 @@ def gyro_calibration(
 
     if raw_dir is not None and not raw_dir.is_dir():
         raise KinsError(f"{raw_dir}: --raw-dir is not an existing folder")
+    if not output.parent.is_dir():
+        raise KinsError(f"{output}: output folder {output.parent} does not exist")
     cfg = load_config(config)
     gyro_cfg = cfg["sensors"]["gyro"]
     schedule = CalibrationSchedule.quick() if quick else CalibrationSchedule()
@@ -68,6 +70,8 @@ def _simulate(scenario: str, output: Path, seed: int, duration: float | None, ra
 
     if raw_dir is not None and not raw_dir.is_dir():
         raise KinsError(f"{raw_dir}: --raw-dir is not an existing folder")
+    if not output.parent.is_dir():
+        raise KinsError(f"{output}: output folder {output.parent} does not exist")
     start = time.perf_counter()
     rec = simulate(scenario, load_config(config), seed=seed, duration_s=duration, perfect=perfect)
     write_mcap(rec, output)
