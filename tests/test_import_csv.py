@@ -194,3 +194,21 @@ def test_gzip_input_and_damaged_gzip(tmp_path):
     bad.write_bytes(p.read_bytes()[: len(p.read_bytes()) // 2])
     with pytest.raises(InputError, match="bad.csv.gz: cannot read"):
         _read(bad, "mag", block_bytes=1000)
+
+
+_num = st.one_of(st.floats(allow_nan=True, allow_infinity=True).map(repr), st.integers(-5, 2**40).map(str),
+                 st.just(""), st.text(alphabet="0123456789.-e", max_size=5))
+
+
+@settings(suppress_health_check=[HealthCheck.function_scoped_fixture], max_examples=40)
+@given(rows=st.lists(st.lists(_num, min_size=9, max_size=9).map(",".join), max_size=8))
+def test_whatever_the_gnss_parser_yields_the_store_accepts(tmp_path, rows):
+    from kinsreplay.store import McapWriter
+
+    p = tmp_path / "gnss.csv"
+    p.write_text("time_s,lat_deg,lon_deg,alt_m,vn_mps,ve_mps,vd_mps,fix,sats\n" + "\n".join(rows) + "\n")
+    r, rep = _read(p, "gnss")
+    with McapWriter(tmp_path / "g.mcap") as w:
+        if r.size:
+            w.write_records(channels.GNSS, r)
+    assert r.size + rep.rejected_total + rep.ignored == rep.read
