@@ -244,3 +244,21 @@ def test_attitude_only_reference_gives_attitude_errors_only() -> None:
         assert e[name]["count"] == 0 and e[name]["mean"] is None
     assert e["heading_deg"]["count"] == len(t)
     assert e["heading_deg"]["mean"] == pytest.approx(0.5, abs=1e-9)
+
+
+def test_attitude_error_across_the_euler_branch_in_a_loop() -> None:
+    from kinsreplay.nav.attitude import euler_to_quat
+
+    ref = _reference(np.array([0.0]))
+    sol = _solution_from(ref, 0.0, 0.0)
+    # the reference just past the top of a loop: pitch 90.05 deg written as the conventional
+    # triple (roll 180, pitch 89.95, heading 180 + 30); the solution still on the near side
+    ref["roll_rad"], ref["pitch_rad"], ref["heading_rad"] = np.pi, 89.95 * D2R, wrap_2pi(np.pi + 30 * D2R)
+    sol["roll_rad"], sol["pitch_rad"], sol["heading_rad"] = 0.0, 89.9 * D2R, 30 * D2R
+    err = solution_errors(sol, ref)
+    for name in ("roll_rad", "pitch_rad", "heading_rad"):
+        assert abs(err[name][0]) < 0.2 * D2R, (name, err[name][0] / D2R)
+    # both triples are nearly the same rotation (independent check through the quaternions)
+    q1 = euler_to_quat(np.pi, 89.95 * D2R, np.pi + 30 * D2R)
+    q2 = euler_to_quat(0.0, 89.9 * D2R, 30 * D2R)
+    assert 2 * math.degrees(math.acos(min(1.0, abs(float(np.dot(q1, q2)))))) < 0.2

@@ -15,7 +15,10 @@ epoch (Groves, *Principles of GNSS, Inertial, and Multisensor Integrated Navigat
 Errors are the solution minus the interpolated reference (channel ``/nav/error``,
 ``kins.NavError``): position in the local NED frame **at the reference position** (WGS-84,
 through ECEF, :func:`ned_at_origins`), velocity NED, attitude as Euler-angle
-differences with every angle wrapped to (−π, π]. Units SI (m, m/s, rad).
+differences with every angle wrapped to (−π, π]. Units SI (m, m/s, rad). Near pitch ±90°
+(loops, vertical climbs) a rotation has two Euler triples, (φ, θ, ψ) and (φ+π, ±π−θ, ψ+π);
+the error is taken against whichever of the reference's two is nearer the solution's, so a
+solution and a reference on different branches do not show a spurious 180° error.
 
 :class:`ErrorStream` does this streaming: reference and solution records are pushed as they
 come (time-ordered within each channel); errors are returned for every solution epoch the
@@ -146,8 +149,16 @@ def solution_errors(sol: np.ndarray, ref_at: np.ndarray) -> np.ndarray:
         err["horizontal_m"] = np.hypot(err["north_m"], err["east_m"])
     for name in ("vn_mps", "ve_mps", "vd_mps"):
         err[name] = sol[name] - ref_at[name]
-    for name in ("roll_rad", "pitch_rad", "heading_rad"):
-        err[name] = wrap_pi(sol[name] - ref_at[name])
+    d1 = [wrap_pi(sol[n] - ref_at[n]) for n in ("roll_rad", "pitch_rad", "heading_rad")]
+    # the same rotation as (roll + pi, +-pi - pitch, heading + pi): near pitch +-90 deg (a loop)
+    # the two sides may use different branches; the error is the smaller of the two differences
+    pitch = ref_at["pitch_rad"]
+    alt_pitch = np.where(pitch >= 0.0, np.pi - pitch, -np.pi - pitch)
+    d2 = [wrap_pi(sol["roll_rad"] - ref_at["roll_rad"] - np.pi), wrap_pi(sol["pitch_rad"] - alt_pitch),
+          wrap_pi(sol["heading_rad"] - ref_at["heading_rad"] - np.pi)]
+    use2 = (d2[0] ** 2 + d2[1] ** 2 + d2[2] ** 2) < (d1[0] ** 2 + d1[1] ** 2 + d1[2] ** 2)
+    for name, a, b in zip(("roll_rad", "pitch_rad", "heading_rad"), d1, d2, strict=True):
+        err[name] = np.where(use2, b, a)
     return err
 
 
