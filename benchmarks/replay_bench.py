@@ -10,8 +10,9 @@ clock), written hour by hour so the builder itself stays small.
 
 Figures printed:
 * end-to-end throughput (read MCAP, full INS/GNSS filter, write every output at the IMU rate,
-  errors, statistics; no --rrd): IMU samples per second of wall time (target >= 500,000);
-* the extra wall time of ``--rrd`` and of ``--smooth``, each alone;
+  errors, statistics; no --rrd): IMU samples per second of wall time and per CPU second of the
+  replay process (target >= 500,000; on a shared machine the CPU figure is the steadier one);
+* the extra CPU time of ``--rrd`` and of ``--smooth``, each alone;
 * peak RSS of the replay process (VmHWM, each replay in a fresh subprocess) for H hours and
   for L hours (target: within 1.5x);
 * determinism: two runs give byte-identical /nav/solution and /nav/error.
@@ -58,22 +59,26 @@ def build_recording(path: Path, hours: float, seed0: int = 1) -> None:
 
 
 _CHILD = r"""
-import json, sys, time
+import json, resource, sys, time
 from pathlib import Path
 from kinsreplay.replay.engine import run_replay
 from kinsreplay.replay.options import ReplayOptions
 args = json.loads(sys.argv[1])
 t0 = time.perf_counter()
+r0 = resource.getrusage(resource.RUSAGE_SELF)
 stats = run_replay(Path(args["input"]), Path(args["output"]), ReplayOptions(
     mode="ins-gnss", quiet=True, smooth=args["smooth"],
     rrd_path=Path(args["rrd"]) if args["rrd"] else None,
     gnss_outages=[tuple(o) for o in args["outages"]]))
 wall = time.perf_counter() - t0
+r1 = resource.getrusage(resource.RUSAGE_SELF)
+cpu = (r1.ru_utime - r0.ru_utime) + (r1.ru_stime - r0.ru_stime)
 hwm = 0
 for line in open("/proc/self/status"):
     if line.startswith("VmHWM:"):
         hwm = int(line.split()[1]) * 1024
-print(json.dumps({"wall_s": wall, "peak_rss_bytes": hwm, "imu_samples": stats["throughput"]["imu_samples"],
+print(json.dumps({"wall_s": wall, "cpu_s": cpu, "peak_rss_bytes": hwm,
+                  "imu_samples": stats["throughput"]["imu_samples"],
                   "horizontal_p95_m": stats["errors"]["horizontal_m"]["p95_abs"]}))
 """
 
@@ -115,19 +120,21 @@ def main() -> None:
         base = replay_child(rec, tmp / "a.mcap")
         rate = base["imu_samples"] / base["wall_s"]
         print(f"replay ins-gnss (full), no --rrd: {base['imu_samples']} IMU samples in "
-              f"{base['wall_s']:.2f} s = {rate:,.0f} samples/s (target >= 500,000); "
+              f"{base['wall_s']:.2f} s wall ({base['cpu_s']:.2f} s CPU) = {rate:,.0f} samples/s wall, "
+              f"{base['imu_samples'] / base['cpu_s']:,.0f} per CPU second (target >= 500,000); "
               f"peak RSS {base['peak_rss_bytes'] / 1e6:.0f} MB; "
               f"horizontal p95 {base['horizontal_p95_m']:.2f} m")
         again = replay_child(rec, tmp / "b.mcap")
         print(f"deterministic (/nav/solution, /nav/error byte-identical over two runs): "
-              f"{_same_outputs(tmp / 'a.mcap', tmp / 'b.mcap')}  (second run {again['wall_s']:.2f} s)")
+              f"{_same_outputs(tmp / 'a.mcap', tmp / 'b.mcap')}  (second run {again['wall_s']:.2f} s wall, "
+              f"{again['cpu_s']:.2f} s CPU)")
         with_rrd = replay_child(rec, tmp / "r.mcap", rrd=tmp / "r.rrd")
-        print(f"--rrd: +{with_rrd['wall_s'] - base['wall_s']:.2f} s ({with_rrd['wall_s']:.2f} s total), "
-              f".rrd {(tmp / 'r.rrd').stat().st_size / 1e6:.1f} MB")
+        print(f"--rrd: +{with_rrd['cpu_s'] - base['cpu_s']:.2f} s CPU ({with_rrd['cpu_s']:.2f} s CPU, "
+              f"{with_rrd['wall_s']:.2f} s wall in all), .rrd {(tmp / 'r.rrd').stat().st_size / 1e6:.1f} MB")
         outage = [(0.5 * hours * 3600.0, 60.0)]
         with_smooth = replay_child(rec, tmp / "s.mcap", smooth=True, outages=outage)
-        print(f"--smooth: +{with_smooth['wall_s'] - base['wall_s']:.2f} s "
-              f"({with_smooth['wall_s']:.2f} s total), "
+        print(f"--smooth (with a 60 s outage): +{with_smooth['cpu_s'] - base['cpu_s']:.2f} s CPU "
+              f"({with_smooth['cpu_s']:.2f} s CPU, {with_smooth['wall_s']:.2f} s wall in all), "
               f"peak RSS {with_smooth['peak_rss_bytes'] / 1e6:.0f} MB")
         for p in tmp.glob("*.mcap"):
             if p != rec:
@@ -140,7 +147,8 @@ def main() -> None:
         print(f"memory: peak RSS {base['peak_rss_bytes'] / 1e6:.0f} MB for {hours:g} h, "
               f"{long['peak_rss_bytes'] / 1e6:.0f} MB for {long_hours:g} h: ratio {ratio:.2f} "
               f"(target <= 1.5); "
-              f"{long_hours:g} h at {long['imu_samples'] / long['wall_s']:,.0f} samples/s")
+              f"{long_hours:g} h at {long['imu_samples'] / long['wall_s']:,.0f} samples/s wall, "
+              f"{long['imu_samples'] / long['cpu_s']:,.0f} per CPU second")
 
 
 if __name__ == "__main__":
