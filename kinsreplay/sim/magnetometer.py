@@ -4,9 +4,10 @@ true position and date, rotated into body axes, with hard- and soft-iron distort
     m_meas = (I + S) C_bn m_n + h + w
 
 (Groves, 2nd ed., sec. 6.1.1-6.1.2, eq. 6.9: the hard-iron offset h, the soft-iron matrix S,
-white noise w), rounded to the output resolution.  The NED field m_n comes from pygeomag's
-WMM (WMM2025 from 2025, WMM2020 before), in T; it is evaluated every 5 s along the track and
-interpolated linearly (the field changes by about 3 nT per km).  Configuration: ``sensors.mag``.
+white noise w), rounded to the output resolution.  The NED field m_n is the navigation core's
+World Magnetic Model field (:func:`kinsreplay.nav.magnetic.field_ned`, pygeomag, the WMM epoch
+covering the date), in T; it is evaluated every 5 s along the track and interpolated linearly
+(the field changes by about 3 nT per km).  Configuration: ``sensors.mag``.
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ import numpy as np
 
 from kinsreplay.channels import empty_records
 from kinsreplay.nav.attitude import quat_to_dcm_array
+from kinsreplay.nav.magnetic import field_ned
 from kinsreplay.sim.noise import quantize
 from kinsreplay.sim.trajectory import Trajectory
 
@@ -29,20 +31,6 @@ def decimal_year(when: _dt.datetime) -> float:
     start = _dt.datetime(when.year, 1, 1, tzinfo=when.tzinfo)
     end = _dt.datetime(when.year + 1, 1, 1, tzinfo=when.tzinfo)
     return when.year + (when - start).total_seconds() / (end - start).total_seconds()
-
-
-def earth_field_ned(lat_rad: np.ndarray, lon_rad: np.ndarray, alt_m: np.ndarray,
-                    year: float) -> np.ndarray:
-    """WMM main field (N, 3), NED, tesla, at geodetic positions (rad, rad, m)."""
-    from pygeomag import GeoMag
-
-    geomag = GeoMag() if year >= 2025.0 else GeoMag(coefficients_file="wmm/WMM_2020.COF")
-    out = np.empty((np.size(lat_rad), 3))
-    for i, (la, lo, al) in enumerate(zip(np.degrees(lat_rad), np.degrees(lon_rad), alt_m, strict=True)):
-        r = geomag.calculate(float(la), float(lo), float(al) / 1000.0, year,
-                             allow_date_outside_lifespan=True)
-        out[i] = (r.x, r.y, r.z)
-    return out * 1e-9
 
 
 class MagnetometerModel:
@@ -70,7 +58,8 @@ def simulate_mag(traj: Trajectory, times: np.ndarray, config: dict[str, Any],
     coarse = np.minimum(coarse, times[-1])
     cst = traj.states(coarse)
     year = decimal_year(start + _dt.timedelta(seconds=float(times[0])))
-    f_coarse = earth_field_ned(cst.lat, cst.lon, cst.h, year)
+    f_coarse = np.array([field_ned(float(la), float(lo), float(al), year)
+                         for la, lo, al in zip(cst.lat, cst.lon, cst.h, strict=True)])
     f_ned = np.column_stack([np.interp(times, coarse, f_coarse[:, i]) for i in range(3)])
     c_nb = quat_to_dcm_array(st.q_nb)
     f_body = np.einsum("nji,nj->ni", c_nb, f_ned)  # C_bn m_n = C_nb^T m_n
