@@ -190,3 +190,29 @@ def test_gns_and_zda(tmp_path):
     assert list(r["fix_type"]) == [2, 4] and r["num_sats"][0] == 14
     assert r["alt_m"][0] == pytest.approx(157.2)
     assert r["lat_rad"][0] == pytest.approx(math.radians(55 + 23.4 / 60))
+
+
+_gga_field = st.one_of(st.integers(-10, 10**6).map(str), st.floats().map(repr), st.just(""),
+                       st.sampled_from(["N", "S", "E", "W", "M", "9959.9999", "18000.0", "-1"]))
+
+
+@settings(suppress_health_check=[HealthCheck.function_scoped_fixture], max_examples=60)
+@given(epochs=st.lists(st.lists(_gga_field, min_size=13, max_size=13), min_size=1, max_size=6),
+       role=st.sampled_from(["gnss", "reference"]))
+def test_whatever_the_nmea_parser_yields_the_store_accepts(tmp_path, epochs, role):
+    from kinsreplay.store import McapWriter
+
+    lines = []
+    for i, f in enumerate(epochs):
+        f[0] = f"1235{i:02d}.00"
+        lines.append(f"{i}.5,{nmea('GPGGA,' + ','.join(f))}")
+        lines.append(f"{i}.6,{nmea('GPGST,1235' + f'{i:02d}' + '.00,' + ','.join(f[1:8]))}")
+    p = tmp_path / "g.nmea"
+    p.write_text("\n".join(lines) + "\n")
+    rep = SourceReport(str(p))
+    out = list(read_nmea(p, NmeaOptions(role=role), rep))
+    topic = "/gnss" if role == "gnss" else "/reference"
+    with McapWriter(tmp_path / "g.mcap") as w:
+        for r in out:
+            w.write_records(topic, r)
+            assert (np.abs(r["lat_rad"]) <= np.pi / 2).all()

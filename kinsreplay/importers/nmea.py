@@ -112,22 +112,39 @@ def utc_seconds(field_text: str) -> float:
     return h * 3600.0 + m * 60.0 + s
 
 
+def _count(text: str) -> int:
+    """A satellite count field (0 when empty); ValueError unless 0 <= n < 1000."""
+    text = text.strip()
+    n = int(text) if text else 0
+    if not 0 <= n < 1000:
+        raise ValueError(f"satellite count {text!r} out of range")
+    return n
+
+
 def _f(text: str) -> float:
     """A numeric field, NaN when empty; ValueError if not a number."""
     text = text.strip()
-    return float(text) if text else math.nan
+    if not text:
+        return math.nan
+    value = float(text)
+    if math.isinf(value):
+        raise ValueError(f"infinite value {text!r}")
+    return value
 
 
 def _latlon(value: str, hemi: str, degree_digits: int) -> float:
-    """``ddmm.mmmm``/``dddmm.mmmm`` with N/S/E/W to signed degrees; ValueError if malformed."""
+    """``ddmm.mmmm``/``dddmm.mmmm`` with N/S/E/W to signed degrees; ValueError if malformed or
+    empty (a sentence that claims a fix must give its position)."""
     value = value.strip()
     if not value:
-        return math.nan
+        raise ValueError("empty latitude or longitude")
     deg = float(value[:degree_digits])
     minutes = float(value[degree_digits:])
     if minutes >= 60 or deg < 0:
         raise ValueError(f"bad coordinate {value!r}")
     out = deg + minutes / 60.0
+    if out > (90.0 if degree_digits == 2 else 180.0):
+        raise ValueError(f"coordinate {value!r} out of range")
     hemi = hemi.strip().upper()
     if hemi in ("S", "W"):
         return -out
@@ -248,7 +265,7 @@ class _Decoder:
                 sep = 0.0
             ep.alt = alt + sep
             ep.fix_type = GGA_FIX_TYPE.get(quality, 1)
-            ep.num_sats = int(data[7]) if data[7].strip() else 0
+            ep.num_sats = _count(data[7])
             ep.hdop = _f(data[8])
             ep.has_position = True
         elif kind == "RMC":
@@ -284,7 +301,7 @@ class _Decoder:
                     sep = 0.0
                 ep.alt = alt + sep
                 ep.fix_type = fix
-                ep.num_sats = int(data[7]) if data[7].strip() else 0
+                ep.num_sats = _count(data[7])
                 ep.hdop = _f(data[8])
                 ep.has_position = True
         elif kind == "ZDA":  # time, day, month, year, zone hours, zone minutes
