@@ -89,6 +89,8 @@ def read_gins(path: str | os.PathLike[str], kind: str, report: SourceReport, tim
         if kind != "imu":
             bad = np.abs(block.columns["lat"]) > 90
             block = reject_rows(block, bad, "latitude outside [-90, 90]", report)
+            bad = np.abs(block.columns["lon"]) > 360
+            block = reject_rows(block, bad, "longitude outside [-360, 360]", report)
         return block
 
     source = ((first, data.replace(b",", b" ")) for first, data in blocks) if comma else blocks

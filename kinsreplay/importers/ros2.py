@@ -274,7 +274,8 @@ def _row(kind: str, msg: Any, log_time: int, origin: int, number: int, report: S
             cov[4] if known else 0, cov[0] if known else 0, cov[8] if known else 0))
         vals = (math.radians(msg.latitude), math.radians(msg.longitude), msg.altitude, *std,
                 1 if msg.status.status == 0 else 2)
-        if not (math.isfinite(vals[0]) and math.isfinite(vals[1]) and abs(msg.latitude) <= 90):
+        if not (math.isfinite(vals[0]) and math.isfinite(vals[1]) and abs(msg.latitude) <= 90
+                and abs(msg.longitude) <= 360):
             report.reject("gnss: invalid position", number)
             return None
     elif kind == "gnss_velocity":  # ENU linear velocity -> NED

@@ -287,7 +287,7 @@ def _gnss(d: dict[str, np.ndarray], t: np.ndarray, name: str, report: SourceRepo
     nofix = ~np.isin(fix, list(PX4_FIX))
     for f in np.unique(fix[nofix]):
         counter.reject(report, name, f"no 3D fix (PX4 fix_type {int(f)})", rows[nofix & (fix == f)])
-    bad_pos = ~nofix & ~(np.abs(lat) <= 90) | ~nofix & ~np.isfinite(alt)
+    bad_pos = ~nofix & (~(np.abs(lat) <= 90) | ~(np.abs(lon) <= 360) | ~np.isfinite(alt))
     counter.reject(report, name, "invalid position", rows[bad_pos])
     keep = ~(nofix | bad_pos)
     return _clean(rec[keep], name, report, counter, rows[keep])
