@@ -38,6 +38,13 @@ def _finish(report, as_json: bool) -> None:  # noqa: ANN001 - ImportReport, impo
         print(report.summary())
 
 
+def _need_output(output: Path | None, into: Path | None) -> None:
+    from kinsreplay.errors import KinsError
+
+    if output is None and into is None:
+        raise KinsError("give an output file (-o OUT.mcap) or an existing recording (--into FILE.mcap)")
+
+
 def _write(
     fmt: str,
     output: Path | None,
@@ -50,6 +57,7 @@ def _write(
     extra_metadata: dict | None = None,
 ) -> None:
     """Run ``plan`` (an iterable of (topic, records)) into the recording."""
+    _need_output(output, into)
     from kinsreplay.importers.sink import import_metadata, open_recording
 
     topics, stream = plan
@@ -92,6 +100,7 @@ def csv_command(
     as_json: Json = False,
 ) -> None:
     """Import KINS telemetry CSV files (DESIGN.md formats) into /imu /gnss /air /mag /reference."""
+    _need_output(output, into)
     from kinsreplay.errors import KinsError
     from kinsreplay.importers.csv_telemetry import SPECS, read_csv
     from kinsreplay.importers.report import ImportReport
@@ -165,6 +174,7 @@ def nmea_command(
     as_json: Json = False,
 ) -> None:
     """Import an NMEA log of the GNSS receiver (--role gnss) or the reference receiver (--role reference)."""
+    _need_output(output, into)
     from kinsreplay import channels
     from kinsreplay.errors import KinsError
     from kinsreplay.importers.nmea import NmeaOptions, read_nmea
@@ -207,6 +217,7 @@ def ulog_command(
     as_json: Json = False,
 ) -> None:
     """Import a PX4 ULog: IMU, magnetometer, baro, airspeed, GNSS, and the onboard estimate as /reference."""
+    _need_output(output, into)
     from kinsreplay.importers.report import ImportReport
     from kinsreplay.importers.ulog import load_ulog
 
@@ -247,6 +258,7 @@ def gins_command(
     as_json: Json = False,
 ) -> None:
     """Import i2Nav / KF-GINS text files (IMU increments, GNSS positions, truth .nav)."""
+    _need_output(output, into)
     from kinsreplay import channels
     from kinsreplay.errors import KinsError
     from kinsreplay.importers.gins import default_time_origin, read_gins
@@ -327,6 +339,7 @@ def ros2_command(
     as_json: Json = False,
 ) -> None:
     """Import a ROS 2 MCAP bag (Imu, NavSatFix, MagneticField, FluidPressure), FLU/ENU -> FRD/NED."""
+    _need_output(output, into)
     from kinsreplay.importers.report import ImportReport
     from kinsreplay.importers.ros2 import Ros2Topics, plan_ros2, read_ros2
 
