@@ -57,7 +57,6 @@ def _write(
     extra_metadata: dict | None = None,
 ) -> None:
     """Run ``plan`` (an iterable of (topic, records)) into the recording."""
-    _need_output(output, into)
     from kinsreplay.importers.sink import import_metadata, open_recording
 
     topics, stream = plan
