@@ -125,6 +125,13 @@ def test_missing_columns_and_empty_file(tmp_path):
         _read(e, "mag")
     with pytest.raises(InputError, match="no such file"):
         _read(tmp_path / "nope.csv", "mag")
+    d = tmp_path / "dup.csv"
+    d.write_text("time_s,note,mag_x_ut,note,,mag_y_ut,mag_z_ut\n0,a,1,b,,2,3\n")
+    r, _ = _read(d, "mag")  # repeated or unnamed extra columns are fine
+    assert r["mag_y_t"][0] == pytest.approx(2e-6)
+    d.write_text("time_s,mag_x_ut,mag_x_ut,mag_y_ut,mag_z_ut\n0,1,1,2,3\n")
+    with pytest.raises(InputError, match="mag_x_ut appear more than once"):
+        _read(d, "mag")
 
 
 def test_small_blocks_give_the_same_records(tmp_path):

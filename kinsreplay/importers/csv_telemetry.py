@@ -176,11 +176,6 @@ def read_header(path: Path, header: bytes) -> list[str]:
     names = [n.strip().strip('"').strip() for n in text.rstrip("\r\n").split(",")]
     if not text.strip():
         raise InputError(f"{path}: empty file (a header row is required)")
-    seen: set[str] = set()
-    for n in names:
-        if n in seen and n:
-            raise InputError(f"{path}: line 1: column {n!r} appears twice in the header")
-        seen.add(n)
     return names
 
 
@@ -210,8 +205,12 @@ def read_csv(path: str | os.PathLike[str], kind: str, report: SourceReport, axes
         raise InputError(f"{path}: line 1: missing column(s) {', '.join(missing)} "
                          f"(a {kind} CSV needs {', '.join(spec.required)})")
     wanted = [c for c in names if c in spec.required or c in spec.optional]
-    # pyarrow needs unique, non-empty names for every field
-    field_names = [n if n else f"_unnamed_{i}" for i, n in enumerate(names)]
+    twice = sorted({c for c in wanted if wanted.count(c) > 1})
+    if twice:
+        blocks.close()
+        raise InputError(f"{path}: line 1: column(s) {', '.join(twice)} appear more than once in the header")
+    # pyarrow needs unique, non-empty names for every field: other columns get placeholders
+    field_names = [n if n in wanted else f"_other_{i}" for i, n in enumerate(names)]
     for block, dt in stream_rows(blocks, field_names, wanted, report, lambda b: _validate(b, spec, report)):
         yield spec.convert(block.columns, dt, axes)
     report.read = max(blocks.lines - 1, 0)
