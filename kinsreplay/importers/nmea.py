@@ -443,7 +443,7 @@ def read_nmea(path: str | os.PathLike[str], opts: NmeaOptions, report: SourceRep
     else:
         tb = opts.time_base.isoformat() if opts.time_base else "?"
         report.notes["time"] = f"receiver UTC minus time base {tb}"
-        report.notes["date"] = "from RMC" + (f", else {opts.date.isoformat()}" if opts.date else "")
+        report.notes["date"] = "from RMC or ZDA" + (f", else {opts.date.isoformat()}" if opts.date else "")
 
 
 @dataclass
