@@ -25,6 +25,12 @@ def run_metadata(reader: Any, path: str | Path) -> dict[str, str]:
     meta = reader.metadata().get(META_RUN)
     if not meta:
         raise InputError(f"{path}: no '{META_RUN}' metadata: not an output of kins-replay replay")
+    needed = ("mode", "recovery", "outages", "solution_start_s", "solution_end_s", "imu_samples", "wall_s",
+              "reference_max_gap_s")
+    missing = [k for k in needed if k not in meta]
+    if missing:
+        raise InputError(f"{path}: the '{META_RUN}' metadata lacks {', '.join(missing)} "
+                         "(written by another version of kins-replay?)")
     return meta
 
 
