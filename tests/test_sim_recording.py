@@ -209,3 +209,17 @@ def test_nmea_reports_no_fix_in_dropouts(tmp_path: Path) -> None:
     assert qualities.count(0) == dropped
     assert qualities.count(1) == rec.channels[GNSS].size
     np.testing.assert_allclose(np.diff(stamps), 0.1, atol=1e-6)      # the receiver never stops talking
+
+
+@pytest.mark.parametrize(("overrides", "key"), [
+    ({"sensors": {"gnss": {"rate_hz": 0.0}}}, "sensors.gnss.rate_hz"),
+    ({"sensors": {"gnss": {"latency_s": -0.1}}}, "sensors.gnss.latency_s"),
+    ({"sensors": {"reference": {"white_fraction": 1.5}}}, "sensors.reference.white_fraction"),
+    ({"simulation": {"truth_rate_hz": -1.0}}, "simulation.truth_rate_hz"),
+])
+def test_bad_simulator_configuration_is_a_one_line_error(overrides: dict, key: str) -> None:
+    from kinsreplay.config import load_config
+    from kinsreplay.errors import ConfigError
+
+    with pytest.raises(ConfigError, match=key.replace(".", r"\.")):
+        simulate("static", load_config(overrides=overrides), duration_s=5.0)

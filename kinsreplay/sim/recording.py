@@ -24,7 +24,7 @@ import numpy as np
 from kinsreplay import __version__
 from kinsreplay.channels import AIR, GNSS, IMU, MAG, REFERENCE, TRUTH
 from kinsreplay.config import dump_config, load_config
-from kinsreplay.errors import KinsError
+from kinsreplay.errors import ConfigError, KinsError
 from kinsreplay.sim.drive import drive_trajectory
 from kinsreplay.sim.flight import flight_trajectory
 from kinsreplay.sim.gnss import simulate_gnss
@@ -73,6 +73,41 @@ def parse_utc(text: str) -> _dt.datetime:
     return when if when.tzinfo else when.replace(tzinfo=_dt.UTC)
 
 
+#: configuration values the simulator needs positive: (section path, key)
+_POSITIVE = (("sensors.gyro", "rate_hz"), ("sensors.mag", "rate_hz"), ("sensors.air", "rate_hz"),
+             ("sensors.gnss", "rate_hz"), ("sensors.reference", "rate_hz"), ("simulation", "truth_rate_hz"),
+             ("simulation", "knot_rate_hz"), ("sensors.gnss", "pos_corr_time_s"),
+             ("sensors.gnss", "dropout_mean_s"), ("sensors.accel", "bias_corr_time_s"),
+             ("sensors.reference", "corr_time_s"), ("simulation.thermal", "warmup_tau_s"),
+             ("simulation", "sea_level_pressure_pa"), ("simulation.flight", "boundary_layer_m"),
+             ("simulation.flight", "aoa_ref_speed_mps"))
+_NON_NEGATIVE = (("sensors.gnss", "latency_s"), ("sensors.gnss", "dropout_rate_per_h"),
+                 ("sensors.air", "lag_s"), ("simulation.drive", "static_start_s"),
+                 ("simulation.drive", "static_end_s"), ("simulation.flight", "static_start_s"),
+                 ("simulation.flight", "static_end_s"))
+
+
+def check_config(config: dict[str, Any]) -> None:
+    """ConfigError naming the key if a value the simulator needs is out of range."""
+    def value(path: str, key: str) -> float:
+        section: Any = config
+        for part in path.split("."):
+            section = section[part]
+        return float(section[key])
+
+    for path, key in _POSITIVE:
+        if not value(path, key) > 0.0:
+            raise ConfigError(f"{path}.{key} must be positive, got {value(path, key)}")
+    for path, key in _NON_NEGATIVE:
+        if not value(path, key) >= 0.0:
+            raise ConfigError(f"{path}.{key} must not be negative, got {value(path, key)}")
+    frac = value("sensors.reference", "white_fraction")
+    if not 0.0 <= frac <= 1.0:
+        raise ConfigError(f"sensors.reference.white_fraction must be in [0, 1], got {frac}")
+    if value("sensors.gyro", "rate_hz") < value("sensors.air", "rate_hz"):
+        raise ConfigError("sensors.air.rate_hz must not exceed sensors.gyro.rate_hz (the IMU rate)")
+
+
 def simulate(scenario: str, config: dict[str, Any] | None = None, seed: int = 0,
              duration_s: float | None = None, perfect: bool = False) -> Recording:
     """Simulate a recording.  ``config``: the effective configuration (None: defaults);
@@ -85,6 +120,7 @@ def simulate(scenario: str, config: dict[str, Any] | None = None, seed: int = 0,
     if seed < 0:
         raise KinsError(f"--seed must be a non-negative integer, got {seed}")
     config = load_config() if config is None else config
+    check_config(config)
     sim = config["simulation"]
     start = parse_utc(sim["start_utc"])
     traj = SCENARIOS[scenario](config, duration_s)
