@@ -132,3 +132,15 @@ def test_corrupted_ulog_gives_records_or_input_error(tmp_path, cut, flips):
         return
     for recs in out.channels.values():
         assert (np.diff(recs["time_s"]) > 0).all() and (recs["time_s"] >= 0).all()
+
+
+def test_sensor_baro_fallback_in_hpa():
+    from kinsreplay.importers.ulog import _air
+
+    t_us = np.arange(5, dtype=np.uint64) * 50_000
+    data = {"sensor_baro": {"timestamp": t_us, "pressure": np.full(5, 1013.25, np.float32)}}
+    rep = SourceReport("synthetic", unit="messages")
+    counter = _MessageCounter(None, {})
+    rec = _air(data, lambda d, key=None: d["timestamp"].astype(np.int64) * 1e-6, rep, counter)
+    np.testing.assert_allclose(rec["p_static_pa"], 101325.0, rtol=1e-6)
+    assert np.isnan(rec["p_total_pa"]).all() and "hPa" in counter.sources[channels.AIR]

@@ -8,7 +8,8 @@ Topics used (first instance, multi_id 0):
   by its type and size.  The accelerometer's small timestamp offset
   (``accelerometer_timestamp_relative``) is not applied.
 - ``vehicle_magnetometer`` -> ``/mag``: ``magnetometer_ga`` gauss x 1e-4 -> T, FRD.
-- ``vehicle_air_data`` -> ``/air``: ``baro_pressure_pa`` is the static pressure.  Total
+- ``vehicle_air_data`` -> ``/air``: ``baro_pressure_pa`` is the static pressure (logs without
+  it: ``sensor_baro.pressure``, hPa or Pa told apart by size).  Total
   pressure = static + impact pressure, taken from whichever of ``differential_pressure``
   (``differential_pressure_raw_pa`` / ``differential_pressure_pa``) or ``airspeed``
   (``indicated_airspeed_m_s`` through :func:`kinsreplay.nav.airdata.impact_pressure_from_ias`)
@@ -49,9 +50,9 @@ from kinsreplay.importers.report import SourceReport
 
 GAUSS_T = 1e-4
 MAX_INTERP_GAP_S = 1.1
-TOPICS = ["sensor_combined", "vehicle_magnetometer", "vehicle_air_data", "differential_pressure", "airspeed",
-          "vehicle_gps_position", "sensor_gps", "vehicle_attitude", "vehicle_global_position",
-          "vehicle_local_position"]
+TOPICS = ["sensor_combined", "vehicle_magnetometer", "vehicle_air_data", "sensor_baro",
+          "differential_pressure", "airspeed", "vehicle_gps_position", "sensor_gps",
+          "vehicle_attitude", "vehicle_global_position", "vehicle_local_position"]
 #: PX4 GNSS fix_type -> GnssFix.fix_type (absent: rejected)
 PX4_FIX = {3: 1, 4: 2, 5: 5, 6: 4, 8: 2}
 
@@ -142,7 +143,7 @@ def _convert_all(path: Path, data: dict[str, dict[str, np.ndarray]], out: UlogDa
         rec["mag_x_t"], rec["mag_y_t"], rec["mag_z_t"] = m.T
         counter.sources[channels.MAG] = "vehicle_magnetometer.magnetometer_ga (gauss)"
         out.channels[channels.MAG] = _clean(rec, "vehicle_magnetometer", report, counter)
-    if "vehicle_air_data" in data:
+    if "vehicle_air_data" in data or "sensor_baro" in data:
         out.channels[channels.AIR] = _air(data, sec, report, counter)
     if gnss_name:
         out.channels[channels.GNSS] = _gnss(data[gnss_name], sec(data[gnss_name]), gnss_name, report, counter)
@@ -229,11 +230,23 @@ def _air(data: dict[str, dict[str, np.ndarray]], sec: Any, report: SourceReport,
          counter: _MessageCounter) -> np.ndarray:
     from kinsreplay.nav.airdata import impact_pressure_from_ias
 
-    d = data["vehicle_air_data"]
+    if "vehicle_air_data" in data:
+        name = "vehicle_air_data"
+        d = data[name]
+        p_static = d["baro_pressure_pa"].astype(np.float64)
+        source = "vehicle_air_data.baro_pressure_pa"
+    else:  # older logs: the raw baro; its pressure is in hPa in some PX4 versions, Pa in others
+        name = "sensor_baro"
+        d = data[name]
+        p_static = d["pressure"].astype(np.float64)
+        unit = "hPa" if np.nanmedian(p_static) < 2000.0 else "Pa"
+        if unit == "hPa":
+            p_static = p_static * 100.0
+        source = f"sensor_baro.pressure ({unit})"
     t = sec(d)
     rec = channels.empty_records(channels.AIR, t.size)
     rec["time_s"] = t
-    rec["p_static_pa"] = d["baro_pressure_pa"].astype(np.float64)
+    rec["p_static_pa"] = p_static
     candidates: list[tuple[int, str, np.ndarray, np.ndarray]] = []
     if "differential_pressure" in data:
         dp = data["differential_pressure"]
@@ -246,7 +259,6 @@ def _air(data: dict[str, dict[str, np.ndarray]], sec: Any, report: SourceReport,
         a = data["airspeed"]
         qc = impact_pressure_from_ias(np.maximum(a["indicated_airspeed_m_s"].astype(np.float64), 0.0))
         candidates.append((len(a["timestamp"]), "airspeed.indicated_airspeed_m_s", sec(a), qc))
-    source = "vehicle_air_data.baro_pressure_pa"
     if candidates:
         _, name, tq, qc = max(candidates, key=lambda c: c[0])
         order = np.argsort(tq, kind="stable")
@@ -255,8 +267,8 @@ def _air(data: dict[str, dict[str, np.ndarray]], sec: Any, report: SourceReport,
     counter.sources[channels.AIR] = source
     rows = np.arange(t.size)
     bad = ~(rec["p_static_pa"] > 0)
-    counter.reject(report, "vehicle_air_data", "static pressure not positive", rows[bad])
-    return _clean(rec[~bad], "vehicle_air_data", report, counter, rows[~bad])
+    counter.reject(report, name, "static pressure not positive", rows[bad])
+    return _clean(rec[~bad], name, report, counter, rows[~bad])
 
 
 def _gnss(d: dict[str, np.ndarray], t: np.ndarray, name: str, report: SourceReport,
