@@ -7,7 +7,10 @@ KINS sensor errors of sensors.toml -- see ``benchmarks/filter_common.py`` -- plu
 aloft, angle of attack 4 deg per g, sideslip 2 deg per g, pressure transducer noise 2 Pa and
 bias 5 Pa); both modes start from B's stationary alignment on the runway and get the same
 ``/imu``, ``/air`` and ``/mag``; errors against ``/truth`` while airborne (TAS above
-``baro_inertial.min_tas_mps``).  Printed: mean (signed, the paper's "mathematical expectation")
+``baro_inertial.min_tas_mps``, |pitch| < 60 deg).  Runs: the relay-corrected autonomous mode,
+the paper-faithful baro-inertial filter (TAS along body x), and the same with the optional
+angle-of-attack model set to the simulated aircraft's lift curve (``simulation.flight.aoa_*``).
+Printed: mean (signed, the paper's "mathematical expectation")
 and STD of roll and pitch errors for each mode and their ratios (the paper reports 2.3-6.3x
 smaller means and 2.5-6.5x smaller STDs; the target here is >= 3x on every channel), and the
 baro-inertial height error.
@@ -59,9 +62,16 @@ def main() -> None:
     print(f"initial state: {how}")
     from kinsreplay.nav.autonomous import AutonomousMode
 
+    # the variant with the angle-of-attack model configured with the simulated aircraft's lift curve
+    aoa_cfg = copy.deepcopy(config)
+    fl = config["simulation"]["flight"]
+    aoa_cfg["baro_inertial"].update({"aoa_per_g_deg": fl["aoa_per_g_deg"],
+                                     "aoa_zero_lift_deg": fl["aoa_zero_lift_deg"],
+                                     "aoa_ref_speed_mps": fl["aoa_ref_speed_mps"]})
     results = {}
     for name, mode in (("autonomous", AutonomousMode(config, init, date=rec.start_utc)),
-                       ("baro-inertial", BaroInertialMode(config, init))):
+                       ("baro-inertial", BaroInertialMode(config, init)),
+                       ("baro+aoa", BaroInertialMode(aoa_cfg, init))):
         sol = _run_with_mag(mode, rec, init.time_s)
         results[name] = (sol, fc.errors(sol, truth))
     # airborne: true speed above the air-velocity threshold
@@ -78,11 +88,13 @@ def main() -> None:
         print(f"  {name:14s} roll mean {s['roll'][0]:+.3f} STD {s['roll'][1]:.3f} deg; "
               f"pitch mean {s['pitch'][0]:+.3f} STD {s['pitch'][1]:.3f} deg; "
               f"height error RMS {np.sqrt(np.mean(e.down[air] ** 2)):.1f} m")
-    a, b = stats["autonomous"], stats["baro-inertial"]
-    for ax in ("roll", "pitch"):
-        r_mean = abs(a[ax][0]) / max(abs(b[ax][0]), 1e-9)
-        print(f"  ratio autonomous / baro-inertial, {ax}: |mean| {r_mean:.1f}x, "
-              f"STD {a[ax][1] / max(b[ax][1], 1e-9):.1f}x (target >= 3x)")
+    a = stats["autonomous"]
+    for other in ("baro-inertial", "baro+aoa"):
+        b = stats[other]
+        for ax in ("roll", "pitch"):
+            r_mean = abs(a[ax][0]) / max(abs(b[ax][0]), 1e-9)
+            print(f"  ratio autonomous / {other}, {ax}: |mean| {r_mean:.1f}x, "
+                  f"STD {a[ax][1] / max(b[ax][1], 1e-9):.1f}x (target >= 3x)")
 
 
 if __name__ == "__main__":

@@ -107,7 +107,7 @@ def test_air_velocity_nonholonomic_zupt_baro_jacobians(roll, pitch, heading, tas
 
     def air(n, b):
         y, H, r = _buffers()
-        return y, H, air_velocity(n, tas, 3.0, y, H, r)
+        return y, H, air_velocity(n, tas, 0.05, 3.0, y, H, r)
 
     def nhc(n, b):
         y, H, r = _buffers()
@@ -134,7 +134,7 @@ def test_invalid_records_give_no_rows() -> None:
                          y, H, r) == 0
     bad_vel = np.array([1.0, math.nan, 0.0])
     assert gnss_velocity(nav, bad_vel, 0.1, 0.1, np.zeros(3), np.zeros(3), y, H, r) == 0
-    assert air_velocity(nav, math.nan, 3.0, y, H, r) == 0
+    assert air_velocity(nav, math.nan, 0.0, 3.0, y, H, r) == 0
     assert baro_altitude(nav, math.nan, 3.0, y, H, r) == 0
     # the fix's own sigma wins over the default; a NaN sigma falls back to it
     m = gnss_position(nav, nav[7], nav[8], nav[9], np.array([0.5, np.nan, 2.0]), np.array([9.0, 8.0, 7.0]),

@@ -66,6 +66,7 @@ from kinsreplay.nav.measurements import (
     SRC_NHC,
     SRC_ZUPT,
     air_velocity,
+    angle_of_attack,
     baro_altitude,
     gnss_position,
     gnss_velocity,
@@ -116,6 +117,9 @@ C_Q_SG = 40
 C_Q_GB_H = 41
 C_Q_GB_V = 42
 C_TAU_GB = 43
+C_AOA0 = 44
+C_AOA_PER_G = 45
+C_AOA_VREF = 46
 N_CFG = 48
 
 # misc indices
@@ -148,6 +152,7 @@ M_AIR_T = 32
 M_AIR_TAS = 33
 M_AIR_H = 34
 M_AIR_USED = 35
+M_LAST_FZ = 36
 N_MISC = 40
 
 SOL_COLS = 21  # time, lat, lon, h, v(3), roll, pitch, heading, pos std(3), vel std(3), att std(3), mode, used
@@ -163,6 +168,7 @@ def _propagate(nav, P, Phi_acc, misc, cfg, active):
         return
     f = misc[M_FSUM:M_FSUM + 3] / dt
     w = misc[M_WSUM:M_WSUM + 3] / dt
+    misc[M_LAST_FZ] = f[2]
     F = system_matrix(nav, f, w, cfg[C_TAU_G], cfg[C_TAU_A], cfg[C_TAU_GB])
     for i in range(N_STATES):
         if active[i] == 0.0:
@@ -438,7 +444,9 @@ def filter_block(t, dt, gyro, acc, gnss, air, nav, prev, P, bias, active, misc, 
             misc[M_AIR_USED] = misc[M_AIR_T]
             ta = misc[M_AIR_T]
             if misc[M_AIR_TAS] >= cfg[C_MIN_TAS]:
-                m = air_velocity(nav, misc[M_AIR_TAS], cfg[C_AIR_STD], y, H, r)
+                aoa = angle_of_attack(misc[M_LAST_FZ], misc[M_AIR_TAS], cfg[C_AOA0], cfg[C_AOA_PER_G],
+                                      cfg[C_AOA_VREF])
+                m = air_velocity(nav, misc[M_AIR_TAS], aoa, cfg[C_AIR_STD], y, H, r)
                 if m > 0:
                     ok, n_inn, n_ev = _update(ta, SRC_AIR_VEL, m, y, H, r, x, P, active, gates,
                                               cfg, misc, True, inn, n_inn, ev, n_ev)

@@ -147,6 +147,9 @@ class FusionMode:
         cfg[K.C_BARO_STD] = bi["baro_altitude_std_m"]
         cfg[K.C_AIR_DT] = bi["air_update_interval_s"]
         cfg[K.C_MIN_TAS] = bi["min_tas_mps"]
+        cfg[K.C_AOA0] = bi["aoa_zero_lift_deg"] * DEG
+        cfg[K.C_AOA_PER_G] = bi["aoa_per_g_deg"] * DEG
+        cfg[K.C_AOA_VREF] = bi["aoa_ref_speed_mps"]
         cfg[K.C_NHC] = float(ig["nhc_enabled"] and estimator != "baro")
         cfg[K.C_NHC_STD] = ig["nhc_std_mps"]
         cfg[K.C_NHC_MIN_SPEED] = ig["nhc_min_speed_mps"]

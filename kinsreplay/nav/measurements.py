@@ -101,18 +101,21 @@ def gnss_velocity(nav: np.ndarray, vel: np.ndarray, std: float, default_std: flo
 
 
 @njit(cache=True)
-def air_velocity(nav: np.ndarray, tas: float, std: float, y: np.ndarray, H: np.ndarray,
+def air_velocity(nav: np.ndarray, tas: float, aoa: float, std: float, y: np.ndarray, H: np.ndarray,
                  r: np.ndarray) -> int:
     """The paper's Algorithm 2: ``Z = V_ins - A [V_true, 0, 0]^T`` on the horizontal axes (N, E).
 
-    Angle of attack, sideslip and wind are not modelled: they enter as measurement error
-    (``std``, m/s, tuned in ``baro_inertial.toml``).  ``H = [0, I_h, [(C t) x]_h, 0, 0]``
-    with ``t = [V_true, 0, 0]``.
+    ``aoa`` (rad) optionally rotates the air velocity into the body x-z plane,
+    ``t = V_true [cos aoa, 0, sin aoa]`` (FRD; 0 = the paper's model).  Sideslip and wind are not
+    modelled: they enter as measurement error (``std``, m/s, tuned in ``baro_inertial.toml``).
+    ``H = [0, I_h, [(C t) x]_h, 0, ...]``.
     """
     if not (math.isfinite(tas) and tas > 0.0):
         return 0
     C = quat_to_dcm(nav[0:4])
-    va = C[:, 0] * tas
+    ca = math.cos(aoa)
+    sa = math.sin(aoa)
+    va = (C[:, 0] * ca + C[:, 2] * sa) * tas
     S = skew(va)
     H[:2, :] = 0.0
     for i in range(2):
@@ -122,6 +125,19 @@ def air_velocity(nav: np.ndarray, tas: float, std: float, y: np.ndarray, H: np.n
             H[i, ATT + j] = S[i, j]
         r[i] = std * std
     return 2
+
+
+@njit(cache=True)
+def angle_of_attack(f_z: float, tas: float, aoa0: float, aoa_per_g: float, ref_speed: float) -> float:
+    """Angle of attack (rad) from the normal load factor ``n = -f_z / g0`` (f_z: body-z specific
+    force, m/s^2) by the linear lift curve ``aoa = aoa0 + aoa_per_g n (V_ref / V)^2`` (lift
+    proportional to aoa times dynamic pressure), clipped to [-10, 20] deg."""
+    if aoa_per_g == 0.0 and aoa0 == 0.0:
+        return 0.0
+    n = -f_z / 9.80665
+    v = max(tas, 1.0)
+    a = aoa0 + aoa_per_g * n * (ref_speed / v) ** 2
+    return min(max(a, -0.1745), 0.349)
 
 
 @njit(cache=True)
