@@ -134,7 +134,8 @@ def test_drive_is_the_paper_route(config: dict) -> None:
 
 
 def test_flight_air_angles_and_coordinated_turns(flight) -> None:
-    tr = flight
+    calm = load_config(overrides={"simulation": {"flight": {"turbulence_mps": 0.0}}})
+    tr = flight_trajectory(calm, None)
     k = np.arange(0, tr.t_knots.size, 7)
     t = tr.t_knots[k]
     s = tr.states(t)
@@ -162,6 +163,16 @@ def test_flight_air_angles_and_coordinated_turns(flight) -> None:
     assert np.max(np.abs(tr.angles[j, 3])) < 1e-3
     # a loop and an aileron roll: pitch and roll pass through 360 degrees
     assert np.ptp(tr.angles[:, 1]) >= 2 * np.pi - 1e-9 and np.ptp(tr.angles[:, 2]) >= 2 * np.pi - 1e-9
+    # turbulence: the gusts show as angle-of-attack changes of about sigma_w / V
+    s_turb = flight.states(t)
+    air_turb = np.einsum("nji,nj->ni", c_nb, s_turb.air_velocity_ned)
+    alpha_turb = np.arctan2(air_turb[fly, 2], air_turb[fly, 0])
+    high = (s.h[fly] - tr.h0) > 500.0
+    d_alpha = (alpha_turb - alpha)[high]
+    sigma = flight.info["turbulence"].split()[0]
+    expected = float(sigma) / np.mean(tas[fly][high])
+    assert np.std(d_alpha) == pytest.approx(expected, rel=0.35)
+    np.testing.assert_allclose(s_turb.v_ned, s.v_ned, atol=1e-9)       # the path is the same
     # it lands where it took off from (the runway height)
     end = tr.states(np.array([tr.end_s]))
     assert abs(end.h[0] - tr.h0) < 0.05 and np.linalg.norm(end.v_ned) < 1e-6

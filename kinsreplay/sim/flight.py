@@ -18,8 +18,13 @@ proportional to alpha q) and a sideslip beta = -k_beta f_wy / g.  On the runway 
 stands on its wheels (pitch = ground attitude, no wind in the boundary layer at the surface);
 the weight moves to the wings over the rotation and back at touchdown.  The wind grows with
 height above ground as 1 - exp(-h / boundary_layer_m), so the true airspeed along the body x
-axis differs from the ground velocity as in real flight.  The descent's glide angle is solved
-so that the touchdown is at the runway height.
+axis differs from the ground velocity as in real flight.  Turbulence: gusts of the air mass,
+first-order Gauss-Markov per axis (``turbulence_mps``, ``turbulence_time_s``; a fixed
+``turbulence_seed``, so the truth does not depend on the sensors' seed), growing with the
+boundary layer like the wind; the aircraft flies its path relative to the mean wind, so the
+gusts show as changes of the true angle of attack, sideslip and airspeed (the simplest
+frozen-path gust response).  The descent's glide angle is solved so that the touchdown is at
+the runway height.
 
 Longer durations insert holding circuits before the descent; shorter ones cut the flight.
 """
@@ -33,6 +38,7 @@ from typing import Any
 import numpy as np
 from scipy.optimize import brentq
 
+from kinsreplay.sim.noise import gauss_markov
 from kinsreplay.sim.trajectory import Trajectory
 
 G_STD = 9.80665
@@ -221,12 +227,19 @@ def flight_trajectory(config: dict[str, Any], duration_s: float | None = None) -
     wind = -c["wind_speed_mps"] * shape[:, None] * np.array([math.cos(frm), math.sin(frm), 0.0])
     x_path = np.column_stack([np.cos(gamma) * np.cos(chi), np.cos(gamma) * np.sin(chi), -np.sin(gamma)])
     v_design = V[:, None] * x_path + wind
+    # turbulence: gusts of the air mass the aircraft does not follow (its path is flown relative
+    # to the mean wind), so they show as true angle-of-attack, sideslip and airspeed changes
+    gust_rng = np.random.default_rng(int(c["turbulence_seed"]))
+    gust = gauss_markov(gust_rng, n, c["turbulence_mps"], c["turbulence_time_s"], 1.0 / rate, 3)
+    air_mass = wind + shape[:, None] * gust
     angles = np.column_stack([chi, gamma, mu, beta, alpha])
     keep = t <= end + 1e-9
     phases = "; ".join(f"{t0:.0f} {name}" for t0, name in prof.names if t0 <= end)
     info = {"scenario": "flight", "holding_circuits": str(holding), "phases_s": phases,
             "glide_deg": f"{glide:.3f}", "max_height_agl_m": f"{h_agl[keep].max():.1f}",
             "max_load_factor": f"{load[keep].max():.2f}", "min_load_factor": f"{load[keep].min():.2f}",
-            "wind": f"{c['wind_speed_mps']} m/s from {c['wind_from_deg']} deg aloft"}
+            "wind": f"{c['wind_speed_mps']} m/s from {c['wind_from_deg']} deg aloft",
+            "turbulence": f"{c['turbulence_mps']} m/s 1-sigma per axis, {c['turbulence_time_s']} s, "
+                          f"seed {c['turbulence_seed']}"}
     return Trajectory(t[keep], v_design[keep], angles[keep], math.radians(c["start_lat_deg"]),
-                      math.radians(c["start_lon_deg"]), c["start_alt_m"], wind[keep], "flight", info)
+                      math.radians(c["start_lon_deg"]), c["start_alt_m"], air_mass[keep], "flight", info)
