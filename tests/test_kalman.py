@@ -10,6 +10,7 @@ from hypothesis import strategies as st
 from kinsreplay.nav.kalman import (
     chi2_mean_bounds,
     discretize,
+    discretize_diag,
     gate_thresholds,
     innovation_nis,
     joseph_update,
@@ -144,3 +145,18 @@ def test_propagate_and_update_keep_covariance_symmetric_psd(seed: int, dt: float
     scalar_update(x, P, h, float(rng.uniform(1e-6, 10.0)), float(rng.normal()))
     assert np.array_equal(P, P.T)
     assert np.linalg.eigvalsh(P).min() > -1e-9 * np.abs(P).max()
+
+
+def test_sparse_forms_equal_the_dense_formulas() -> None:
+    rng = np.random.default_rng(21)
+    n = 21
+    F = rng.normal(scale=0.1, size=(n, n)) * (rng.random((n, n)) < 0.3)
+    qc = rng.uniform(0.0, 1e-3, n) * (rng.random(n) < 0.7)
+    Phi_d, Qd_d = discretize_diag(F, qc, 0.1)
+    Phi, Qd = discretize(F, np.diag(qc), 0.1)
+    np.testing.assert_allclose(Phi_d, Phi, rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(Qd_d, Qd, rtol=1e-10, atol=1e-18)
+    P = _spd(rng, n)
+    P1 = P.copy()
+    propagate(P1, Phi, Qd)
+    np.testing.assert_allclose(P1, Phi @ P @ Phi.T + Qd, rtol=1e-10, atol=1e-12)

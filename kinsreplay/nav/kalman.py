@@ -81,29 +81,62 @@ def discretize(F: np.ndarray, Qc: np.ndarray, dt: float) -> tuple[np.ndarray, np
 
 
 @njit(cache=True)
+def _nonzeros(A: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
+    """Row, column and value of the non-zero entries of A (row-major order) and their count."""
+    n, m = A.shape
+    rows = np.empty(n * m, dtype=np.int64)
+    cols = np.empty(n * m, dtype=np.int64)
+    vals = np.empty(n * m)
+    c = 0
+    for i in range(n):
+        for j in range(m):
+            v = A[i, j]
+            if v != 0.0:
+                rows[c] = i
+                cols[c] = j
+                vals[c] = v
+                c += 1
+    return rows, cols, vals, c
+
+
+@njit(cache=True)
 def discretize_diag(F: np.ndarray, qc: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
     """:func:`discretize` for a diagonal spectral density ``Qc = diag(qc)`` (the filters' case):
-    the same ``Phi`` and ``Qd``, computed with the zeros of F and Qc skipped."""
+    the same ``Phi`` and ``Qd``, computed over the non-zero entries of F and Phi only."""
     n = F.shape[0]
-    Fdt = F * dt
-    F2 = np.empty((n, n))
-    sparse_left_multiply(Fdt, Fdt, F2)
-    Phi = np.empty((n, n))
+    fr, fc, fv, nf = _nonzeros(F)
+    rowptr = np.zeros(n + 1, dtype=np.int64)
+    for e in range(nf):
+        rowptr[fr[e] + 1] += 1
     for i in range(n):
-        for j in range(n):
-            Phi[i, j] = Fdt[i, j] + 0.5 * F2[i, j]
+        rowptr[i + 1] += rowptr[i]
+    Phi = np.zeros((n, n))
+    half = 0.5 * dt * dt
+    for e in range(nf):
+        i, k, a = fr[e], fc[e], fv[e]
+        Phi[i, k] += a * dt
+        ah = a * half                                  # + (F dt)^2 / 2 = row i of F times F
+        for e2 in range(rowptr[k], rowptr[k + 1]):
+            Phi[i, fc[e2]] += ah * fv[e2]
+    for i in range(n):
         Phi[i, i] += 1.0
+    # Qd = (Phi Qc Phi^T + Qc) dt / 2, column by column of Phi (only columns with q_k != 0)
     Qd = np.zeros((n, n))
+    idx = np.empty(n, dtype=np.int64)
     for k in range(n):
         q = qc[k]
         if q == 0.0:
             continue
+        c = 0
         for i in range(n):
-            a = Phi[i, k]
-            if a == 0.0:
-                continue
-            aq = a * q
-            for j in range(n):
+            if Phi[i, k] != 0.0:
+                idx[c] = i
+                c += 1
+        for a in range(c):
+            i = idx[a]
+            aq = Phi[i, k] * q
+            for b in range(c):
+                j = idx[b]
                 Qd[i, j] += aq * Phi[j, k]
     for i in range(n):
         for j in range(n):
@@ -133,16 +166,25 @@ def van_loan(F: np.ndarray, Qc: np.ndarray, dt: float) -> tuple[np.ndarray, np.n
 
 @njit(cache=True)
 def propagate(P: np.ndarray, Phi: np.ndarray, Qd: np.ndarray) -> None:
-    """Covariance prediction ``P <- Phi P Phi^T + Qd`` in place (symmetrised; skips Phi's zeros)."""
+    """Covariance prediction ``P <- Phi P Phi^T + Qd`` in place (exactly symmetric), computed
+    over the non-zero entries of Phi only."""
     n = P.shape[0]
-    T = np.empty((n, n))
-    sparse_left_multiply(Phi, P, T)                 # Phi P
-    U = np.empty((n, n))
-    sparse_left_multiply(Phi, np.ascontiguousarray(T.T), U)   # Phi (Phi P)^T = Phi P Phi^T
-    for i in range(n):
+    pr, pc, pv, npz = _nonzeros(Phi)
+    T = np.zeros((n, n))                 # Phi P
+    for e in range(npz):
+        i, k, a = pr[e], pc[e], pv[e]
         for j in range(n):
-            P[i, j] = U[i, j] + Qd[i, j]
-    symmetrize(P)
+            T[i, j] += a * P[k, j]
+    U = np.zeros((n, n))                 # (Phi P) Phi^T
+    for e in range(npz):
+        j, k, a = pr[e], pc[e], pv[e]
+        for i in range(n):
+            U[i, j] += a * T[i, k]
+    for i in range(n):
+        for j in range(i, n):
+            v = 0.5 * (U[i, j] + U[j, i]) + 0.5 * (Qd[i, j] + Qd[j, i])
+            P[i, j] = v
+            P[j, i] = v
 
 
 @njit(cache=True)
