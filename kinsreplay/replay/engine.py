@@ -166,6 +166,48 @@ class _ImuStage:
         return self.checker.report.as_dict()
 
 
+class _EventStream:
+    """``/replay/events`` written block by block in time order (memory does not grow with them).
+
+    The engine's own events (alignment, outage start/end, notes) are known up front and held
+    until the blocks pass their time; the mode's events come with each block.
+    """
+
+    def __init__(self, writer: Any, rrd: Any, engine_events: list[tuple[float, str, str]]) -> None:
+        self.w = writer
+        self.rrd = rrd
+        self._pending = sorted(engine_events, key=lambda e: e[0])
+        self.count = 0
+        self.kinds: dict[str, int] = {}
+
+    def add(self, events: list[tuple[float, str, str]]) -> None:
+        """Engine events found later (they are written with the next block)."""
+        self._pending = sorted(self._pending + list(events), key=lambda e: e[0])
+
+    def block(self, events: list[tuple[float, str, str]], upto_s: float) -> None:
+        """Write this block's mode events and the engine events before ``upto_s``."""
+        k = 0
+        while k < len(self._pending) and self._pending[k][0] < upto_s:
+            k += 1
+        batch = sorted(self._pending[:k] + [(float(t), str(a), str(b)) for t, a, b in events],
+                       key=lambda e: e[0])
+        self._pending = self._pending[k:]
+        if not batch:
+            return
+        batch = [(max(t, 0.0), a, b) for t, a, b in batch]
+        self.w.write_messages(REPLAY_EVENTS, [{"time_s": t, "kind": a, "detail": b} for t, a, b in batch],
+                              [t for t, _, _ in batch])
+        if self.rrd is not None:
+            self.rrd.log_events(batch)
+        self.count += len(batch)
+        for _t, a, _b in batch:
+            self.kinds[a] = self.kinds.get(a, 0) + 1
+
+    def finish(self) -> None:
+        """Everything still held."""
+        self.block([], math.inf)
+
+
 def _compensator(options: ReplayOptions) -> Any:
     if options.gyro_cal is None:
         return None
@@ -252,10 +294,11 @@ def run_replay(input_path: str | Path, output_path: str | Path, options: ReplayO
         try:
             with McapWriter(output_path, metadata={META_CONFIG: {"toml": dump_config(config)}}) as w:
                 sink = OutputSink(w, rc, outages, options.output_rate_hz, ref_topic is not None, rrd)
+                evs = _EventStream(w, rrd, events)
                 with contextlib.ExitStack() as stack:
                     bar = stack.enter_context(_progress(options.quiet, rec_end - rec_start))
                     fwd_writer = stack.enter_context(McapWriter(forward_tmp)) if options.smooth else None
-                    for _t0, _t1, block in _blocks(reader, read_topics, rc["block_s"], bar, rec_start):
+                    for _t0, t1, block in _blocks(reader, read_topics, rc["block_s"], bar, rec_start):
                         imu = imu_stage(block[IMU])
                         imu = imu[imu["time_s"] > initial.time_s]
                         aids = {c: gates[c](block[c]) for c in aid_topics}
@@ -268,22 +311,19 @@ def run_replay(input_path: str | Path, output_path: str | Path, options: ReplayO
                         if airdata is not None and len(block[AIR]):
                             sink.records(NAV_AIRDATA, airdata.process(block[AIR]))
                         if len(imu) == 0 and not any(len(a) for a in aids.values()):
+                            evs.block([], t1)
                             continue
-                        _handle(mode.step_block(imu, aids), sink, fwd_writer, events)
-                    _handle(mode.finish(), sink, fwd_writer, events)
+                        evs.block(_handle(mode.step_block(imu, aids), sink, fwd_writer), t1)
+                    evs.block(_handle(mode.finish(), sink, fwd_writer), math.inf)
                 rep = imu_stage.checker.report
                 if rep.rejected or rep.repaired_values or rep.repaired_dt or rep.bridged_gaps:
-                    events.append((rec_end, "imu_check", rep.summary()))
+                    evs.add([(rec_end, "imu_check", rep.summary())])
                 if options.smooth:
                     _smooth_pass(mode, forward_tmp, input_path, ref_topic, sink, rc["block_s"])
                 sink.finish()
+                evs.finish()
                 if rrd is not None:
                     rrd.log_outages(outages, rec_start)
-                    rrd.log_events(sorted(events, key=lambda e: e[0]))
-                events.sort(key=lambda e: e[0])
-                ev = [(max(t, 0.0), k, d) for t, k, d in events]
-                w.write_messages(REPLAY_EVENTS, [{"time_s": t, "kind": k, "detail": d} for t, k, d in ev],
-                                 [t for t, _, _ in ev])
                 w.copy_channels(reader, [t for t in topics if not t.startswith(("/nav/", "/replay/"))])
                 imu_counts = imu_stage.counts()
                 counts = {
@@ -294,7 +334,8 @@ def run_replay(input_path: str | Path, output_path: str | Path, options: ReplayO
                     **{f"{c.strip('/')}_before_start": g.before_start for c, g in gates.items()},
                     **{f"imu_check_{k}": v for k, v in imu_counts.items()},
                     **{f"written_{k}": v for k, v in sink.counts.items()},
-                    "events": len(ev),
+                    "events": evs.count,
+                    **{f"events_{k}": v for k, v in sorted(evs.kinds.items())},
                 }
                 if rrd is not None:
                     rrd.close()
@@ -359,10 +400,10 @@ def _initialise_with(reader: Any, path: Path, topics: dict[str, Any], mode: str,
     return initialise(_Compensated(), path, topics, mode, config)
 
 
-def _handle(result: BlockResult | None, sink: OutputSink, fwd_writer: Any, events: list) -> None:
+def _handle(result: BlockResult | None, sink: OutputSink, fwd_writer: Any) -> list[tuple[float, str, str]]:
+    """Route one block's records; returns its events."""
     if result is None:
-        return
-    events.extend((float(t), str(k), str(d)) for t, k, d in result.events)
+        return []
     for topic, recs in result.records.items():
         if topic == NAV_SOLUTION:
             if fwd_writer is not None:
@@ -373,6 +414,7 @@ def _handle(result: BlockResult | None, sink: OutputSink, fwd_writer: Any, event
                 sink.solution(recs)
         else:
             sink.records(topic, recs)
+    return list(result.events)
 
 
 def _smooth_pass(mode: Any, forward_path: Path, input_path: Path, ref_topic: str | None, sink: OutputSink,
