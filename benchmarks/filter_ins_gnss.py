@@ -9,7 +9,9 @@ sensor errors of sensors.toml, errors against /truth).  Figures printed:
   while moving (true speed > 1 m/s), after the first 300 s (targets p95 <= 0.6 m, roll/pitch
   STD <= 0.011 deg, heading STD <= 0.08 deg); the same with ``--smooth`` (target p95 <= 0.4 m);
 * average NEES of (north, east, down, roll, pitch, heading) from the filter's own 1-sigma
-  fields (diagonal approximation), sampled every 10 s, against its 95 % chi-square bounds;
+  fields (diagonal approximation), sampled every 10 s, against its 95 % chi-square bounds; a
+  third run inflates the process noise (gyro 30 deg/h instability, 0.6 deg/sqrt(h) ARW, accel
+  0.2 mg, 0.12 m/s/sqrt(h), position PSD 0.04 m^2/s) to show what consistency costs;
 * one 60 s GNSS outage while moving: max horizontal error and max roll/pitch/heading error in
   the outage, position and attitude recovery times (DESIGN.md definition) for paper, full,
   full + non-holonomic constraint, full + smoother (targets <= 3 m forward, <= 1 m smoothed,
@@ -91,31 +93,44 @@ def main() -> None:
     print(f"initial state: {how}")
     t_eval = init.time_s + 300.0
 
-    mode = InsGnssMode(config, init, "full", smooth=True)
-    sol, _ev, wall = fc.run(mode, rec, init.time_s)
-    n = len(sol)
-    e = fc.errors(sol, truth)
-    nom = _nominal(e, t_eval)
-    sm = fc.smoothed(mode, sol)
-    es = fc.errors(sm, truth)
-    noms = _nominal(es, t_eval)
-    md = mode.metadata()
-    print("\nfull, GNSS throughout (after the first 300 s; attitude while moving):")
-    print(f"  forward : horizontal p95 {nom['p95']:.3f} m (target <= 0.6); STD roll {nom['roll_std']:.4f} "
-          f"pitch {nom['pitch_std']:.4f} heading {nom['heading_std']:.4f} deg "
-          "(targets 0.011 / 0.011 / 0.08);\n"
-          f"            mean roll {nom['roll_mean']:+.4f} pitch {nom['pitch_mean']:+.4f} "
-          f"heading {nom['heading_mean']:+.4f} deg")
-    print(f"  smoothed: horizontal p95 {noms['p95']:.3f} m (target <= 0.4); STD roll {noms['roll_std']:.4f} "
-          f"pitch {noms['pitch_std']:.4f} heading {noms['heading_std']:.4f} deg")
-    mean, lo, hi, cnt = _nees(sol, e, t_eval)
-    print(f"  NEES (6 dof, diagonal, every 10 s, {cnt} samples): mean {mean:.2f}, "
-          f"95 % bounds [{lo:.2f}, {hi:.2f}] -> {'inside' if lo <= mean <= hi else 'OUTSIDE'}")
-    print(f"  final gyro bias estimate {md['gyro_bias_final_dph']} deg/h; "
-          f"accel {md['acc_bias_final_mg']} mg; "
-          f"rejected pos/vel {md['gnss_position_rejected']}/{md['gnss_velocity_rejected']}; smoother "
-          f"{md['smoother_epochs']} epochs, {md['smoother_stored_mb']} MB stored")
-    print(f"  mode throughput (forward + smoother storage): {n / wall:,.0f} IMU samples/s")
+    print("\nGNSS throughout (after the first 300 s; attitude while moving):")
+    # "consistency": process noise inflated over sensors.toml (and a position random walk for the
+    # time-correlated GNSS error) until the NEES is consistent -- the accuracy it costs is the point
+    consistency = {"ins_gnss": {"nhc_enabled": True, "position_psd_m2ps": 0.04},
+                   "gyro": {"bias_instability_dph": 30.0, "arw_dpsh": 0.6},
+                   "accel": {"bias_instability_mg": 0.2, "vrw_mpsh": 0.12}}
+    for label, over in (("full", {"ins_gnss": {}}), ("full+nhc", {"ins_gnss": {"nhc_enabled": True}}),
+                        ("full+nhc consistency-tuned", consistency)):
+        cfg = copy.deepcopy(config)
+        cfg["ins_gnss"].update(over["ins_gnss"])
+        cfg["sensors"]["gyro"].update(over.get("gyro", {}))
+        cfg["sensors"]["accel"].update(over.get("accel", {}))
+        mode = InsGnssMode(cfg, init, "full", smooth=True)
+        sol, _ev, wall = fc.run(mode, rec, init.time_s)
+        n = len(sol)
+        e = fc.errors(sol, truth)
+        nom = _nominal(e, t_eval)
+        sm = fc.smoothed(mode, sol)
+        noms = _nominal(fc.errors(sm, truth), t_eval)
+        md = mode.metadata()
+        print(f"  {label} forward : horizontal p95 {nom['p95']:.3f} m (target <= 0.6); "
+              f"STD roll {nom['roll_std']:.4f} "
+              f"pitch {nom['pitch_std']:.4f} heading {nom['heading_std']:.4f} deg "
+              "(targets 0.011 / 0.011 / 0.08);\n"
+              f"      mean roll {nom['roll_mean']:+.4f} pitch {nom['pitch_mean']:+.4f} "
+              f"heading {nom['heading_mean']:+.4f} deg")
+        print(f"  {label} smoothed: horizontal p95 {noms['p95']:.3f} m (target <= 0.4); STD roll "
+              f"{noms['roll_std']:.4f} pitch {noms['pitch_std']:.4f} heading {noms['heading_std']:.4f} deg")
+        mean, lo, hi, cnt = _nees(sol, e, t_eval)
+        print(f"      NEES (6 dof, diagonal, every 10 s, {cnt} samples): mean {mean:.2f}, "
+              f"95 % bounds [{lo:.2f}, {hi:.2f}] -> {'inside' if lo <= mean <= hi else 'OUTSIDE'}")
+        print(f"      final gyro bias {md['gyro_bias_final_dph']} deg/h, "
+              f"scale {md['gyro_scale_final_ppm']} ppm; "
+              f"accel {md['acc_bias_final_mg']} mg; rejected pos/vel "
+              f"{md['gnss_position_rejected']}/{md['gnss_velocity_rejected']}; smoother "
+              f"{md['smoother_epochs']} epochs, {md['smoother_stored_mb']} MB stored")
+        print(f"      mode throughput (forward + smoother storage, machine shared): "
+              f"{n / wall:,.0f} IMU samples/s")
 
     if args.skip_outage:
         return
