@@ -70,7 +70,9 @@ def test_supersonic_flagged_and_optionally_rejected() -> None:
     assert strict.counts["invalid_supersonic"] == 1
 
 
-@given(st.floats(min_value=0.0, max_value=3.5), st.floats(min_value=-500.0, max_value=25000.0))
+# Below M ~ 1e-4 the ratio Pt/Ps - 1 ~ 0.7 M^2 falls under the float64 resolution of the ratio
+# (a Mach of 1e-8 gives Pt/Ps == 1.0 exactly), so the round trip is tested from there up.
+@given(st.floats(min_value=1e-4, max_value=3.5), st.floats(min_value=-500.0, max_value=25000.0))
 def test_mach_round_trip(M: float, H: float) -> None:
     ps = atm.pressure(H)
     assert float(ad.mach_from_ratio(ad.total_pressure(M, ps) / ps)) == pytest.approx(M, abs=1e-9)
