@@ -10,8 +10,8 @@ sensor errors of sensors.toml, errors against /truth).  Figures printed:
   STD <= 0.011 deg, heading STD <= 0.08 deg); the same with ``--smooth`` (target p95 <= 0.4 m);
 * average NEES of (north, east, down, roll, pitch, heading) from the filter's own 1-sigma
   fields (diagonal approximation), sampled every 10 s, against its 95 % chi-square bounds; a
-  third run inflates the process noise (gyro 30 deg/h instability, 0.6 deg/sqrt(h) ARW, accel
-  0.2 mg, 0.12 m/s/sqrt(h), position PSD 0.04 m^2/s) to show what consistency costs;
+  third run inflates the process noise (gyro 25 deg/h instability, 0.5 deg/sqrt(h) ARW, accel
+  0.15 mg, 0.1 m/s/sqrt(h), position PSD 0.03 m^2/s) to show what consistency costs;
 * one 60 s GNSS outage while moving: max horizontal error and max roll/pitch/heading error in
   the outage, position and attitude recovery times (DESIGN.md definition) for paper, full,
   full + non-holonomic constraint, full + smoother (targets <= 3 m forward, <= 1 m smoothed,
@@ -96,9 +96,9 @@ def main() -> None:
     print("\nGNSS throughout (after the first 300 s; attitude while moving):")
     # "consistency": process noise inflated over sensors.toml (and a position random walk for the
     # time-correlated GNSS error) until the NEES is consistent -- the accuracy it costs is the point
-    consistency = {"ins_gnss": {"nhc_enabled": True, "position_psd_m2ps": 0.04},
-                   "gyro": {"bias_instability_dph": 30.0, "arw_dpsh": 0.6},
-                   "accel": {"bias_instability_mg": 0.2, "vrw_mpsh": 0.12}}
+    consistency = {"ins_gnss": {"nhc_enabled": True, "position_psd_m2ps": 0.03},
+                   "gyro": {"bias_instability_dph": 25.0, "arw_dpsh": 0.5},
+                   "accel": {"bias_instability_mg": 0.15, "vrw_mpsh": 0.1}}
     for label, over in (("full", {"ins_gnss": {}}), ("full+nhc", {"ins_gnss": {"nhc_enabled": True}}),
                         ("full+nhc consistency-tuned", consistency)):
         cfg = copy.deepcopy(config)
