@@ -90,3 +90,13 @@ def test_ins_gnss_runs_baro_inertial_in_an_outage_when_air_data_exist(flight_run
     e = errors(sol, with_gnss)
     assert np.max(np.abs(e["roll"][inside])) * D < 0.3
     assert np.max(np.abs(e["pitch"][inside])) * D < 0.3
+
+
+def test_outage_mode_free_inertial_ignores_air_data(flight_run) -> None:
+    run, air = flight_run
+    init = initial_state(run, heading_err_deg=0.0, level_err_deg=0.1, pos_err_m=0.0)
+    mode = InsGnssMode(config(outage_mode="free-inertial"), init, "full")
+    sol, inn, _bias, events = run_mode(mode, run, air=air)     # no GNSS at all in this run
+    assert np.all(sol["mode"][sol["time_s"] > 2.0] == channels.MODE_CODES["free-inertial"])
+    assert [d for _t, k, d in events if k == "mode_switch"] == ["ins-gnss -> free-inertial"]
+    assert np.sum(inn["source"] == SRC_AIR_VEL) == 0

@@ -196,3 +196,36 @@ def test_gyro_scale_factor_states_with_the_non_holonomic_constraint() -> None:
     assert res[True][1]["gyro_scale_final_ppm"][2] == pytest.approx(800.0, abs=250.0)
     assert res[False][1]["gyro_scale_final_ppm"] == [0.0, 0.0, 0.0]
     assert res[True][0] < res[False][0] < 0.06
+
+
+def test_paper_filter_velocity_only_switch(run) -> None:
+    # the paper's Z = GNSS - INS velocities only: no position innovations, position not held
+    res = {}
+    for use_pos in (True, False):
+        mode = InsGnssMode(config(paper_use_position=use_pos), initial_state(run, pos_err_m=3.0), "paper")
+        sol, inn, bias, _ev = run_mode(mode, run)
+        assert bias is None
+        res[use_pos] = (errors(sol, run), inn)
+    e_pos, inn_pos = res[True]
+    e_vel, inn_vel = res[False]
+    assert np.sum(inn_vel["source"] == SRC_GNSS_POS) == 0
+    assert np.sum(inn_pos["source"] == SRC_GNSS_POS) == len(run.gnss)
+    late = e_pos["t"] > 150.0
+    # the 3 m initial north error stays (velocity aiding cannot see it) without the coordinates
+    assert np.median(np.abs(e_vel["n"][late])) > 1.5
+    assert np.percentile(e_pos["hor"][late], 95) < 1.0
+    # the 8-state filter reports no heights sigma (not a state) and no sensor errors
+    sol_rows = InsGnssMode(config(), initial_state(run), "paper").step_block(run.imu[:400], {})
+    assert np.all(np.isnan(sol_rows.records[channels.NAV_SOLUTION]["pos_std_d_m"]))
+
+
+def test_configuration_errors_are_one_line_config_errors(run) -> None:
+    from kinsreplay.errors import ConfigError
+
+    init = initial_state(run)
+    with pytest.raises(ConfigError, match="estimator"):
+        InsGnssMode(config(), init, "kalman")
+    with pytest.raises(ConfigError, match="outage_mode"):
+        InsGnssMode(config(outage_mode="dead-reckoning"), init)
+    with pytest.raises(ConfigError, match="lever_arm_m"):
+        InsGnssMode(config(lever_arm_m=[1.0, 2.0]), init)
