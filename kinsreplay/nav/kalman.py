@@ -296,11 +296,11 @@ def gate_thresholds(probability: float, max_dim: int = 6) -> np.ndarray:
     Index 0 is unused (inf).  A measurement of dimension d is rejected when its NIS exceeds
     ``out[d]``; ``probability`` is the fraction of consistent measurements kept (e.g. 0.9999).
     """
-    from scipy.stats import chi2
+    from scipy.special import chdtri   # inverse survival function of chi-square (light import)
 
     out = np.full(max_dim + 1, np.inf)
     for d in range(1, max_dim + 1):
-        out[d] = chi2.ppf(probability, d)
+        out[d] = chdtri(d, 1.0 - probability)
     return out
 
 
@@ -316,8 +316,9 @@ def chi2_mean_bounds(dof: int, count: int, probability: float = 0.95) -> tuple[f
     The sum of ``count`` values is chi-square with ``count * dof`` degrees of freedom (Bar-Shalom
     et al. 2001, sec. 5.4); returns the bounds of the average that contain it with ``probability``.
     """
-    from scipy.stats import chi2
+    from scipy.special import chdtri
 
-    lo = chi2.ppf((1 - probability) / 2, dof * count) / count
-    hi = chi2.ppf(1 - (1 - probability) / 2, dof * count) / count
+    tail = (1.0 - probability) / 2.0
+    lo = chdtri(dof * count, 1.0 - tail) / count
+    hi = chdtri(dof * count, tail) / count
     return float(lo), float(hi)
