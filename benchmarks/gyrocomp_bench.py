@@ -80,7 +80,8 @@ def in_run(model: WaveGyroModel, cal, rotate: bool, startup_s: float = 60.0,
 
 
 def scenario(cfg: dict, seed: int, schedule: CalibrationSchedule, calib_changes: dict, gm_in_run: bool,
-             rotate: bool = False, runs: int = 1) -> tuple[dict[str, np.ndarray], dict, float]:
+             rotate: bool = False, runs: int = 1, duration_s: float = 3600.0
+             ) -> tuple[dict[str, np.ndarray], dict, float]:
     c = dict(cfg)
     c.update(calib_changes)
     model = WaveGyroModel(c, np.random.default_rng(seed))
@@ -90,7 +91,7 @@ def scenario(cfg: dict, seed: int, schedule: CalibrationSchedule, calib_changes:
     # the same unit in its own run: in-run noise at the specification
     model.arw_rps_rthz = np.radians(cfg["arw_dpsh"]) / 60.0
     model.gm_sigma_rps = (cfg["bias_instability_dph"] if gm_in_run else 0.0) * DPH
-    results = [in_run(model, cal, rotate) for _ in range(runs)]
+    results = [in_run(model, cal, rotate, duration_s=duration_s) for _ in range(runs)]
     res = {key: np.mean([r[key] for r in results], axis=0) for key in results[0]}
     return res, report, time.perf_counter() - t0
 

@@ -40,7 +40,7 @@ MARK_END = "<!-- paper-table:end -->"
 
 #: (scenario durations in s, outage start s) for full and quick runs
 FULL = {"drive_s": 1500.0, "flight_s": 1200.0, "outage_at_s": 900.0, "seeds": 20}
-QUICK = {"drive_s": 420.0, "flight_s": 420.0, "outage_at_s": 300.0, "seeds": 2}
+QUICK = {"drive_s": 300.0, "flight_s": 300.0, "outage_at_s": 200.0, "seeds": 2}
 
 
 def _cli(args: list[str]) -> subprocess.CompletedProcess[str]:
@@ -98,15 +98,17 @@ def section_gyro(quick: bool, seeds: int) -> list[dict[str, Any]]:
 
     cfg = load_config()["sensors"]["gyro"]
     n = 1 if quick else min(seeds, 5)
+    duration = 900.0 if quick else 3600.0
     realistic, thermal = [], []
     for seed in range(n):
-        res, _, _ = scenario(cfg, seed + 1, CalibrationSchedule(), {}, True)
+        res, _, _ = scenario(cfg, seed + 1, CalibrationSchedule(), {}, True, duration_s=duration)
         realistic.append(float(np.max(res["+b0"])))
         if not quick:
             res, _, _ = scenario(cfg, seed + 1, CalibrationSchedule(), {"bias_instability_dph": 0.0}, False)
             thermal.append(float(np.max(res["+b0"])))
-    note = (f"{n} simulated unit(s); 1 h warm-up -40 -> +50 degC; 100-s sliding mean of the rate error, "
-            "max over the run and the axes; with the 10 deg/h in-run Gauss-Markov bias")
+    note = (f"{n} simulated unit(s); {duration / 3600:g} h warm-up -40 -> +50 degC; "
+            "100-s sliding mean of the rate error, max over the run and the axes; "
+            "with the 10 deg/h in-run Gauss-Markov bias")
     best = _ms(thermal) if thermal else None
     if best:
         note += "; best column: thermal residual alone (no Gauss-Markov bias, which no table can remove)"
@@ -248,7 +250,7 @@ def section_throughput(quick: bool, work: Path) -> list[dict[str, Any]]:
     """End-to-end replay throughput and peak memory on a simulated drive (one core)."""
     from benchmarks.replay_bench import build_recording, replay_child
 
-    hours = 0.1 if quick else 1.0
+    hours = 0.05 if quick else 1.0
     rec = work / "throughput.mcap"
     build_recording(rec, hours)
     replay_child(rec, work / "warm.mcap")          # numba caches compiled
