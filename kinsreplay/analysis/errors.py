@@ -18,7 +18,9 @@ through ECEF, :func:`ned_at_origins`), velocity NED, attitude as Euler-angle
 differences with every angle wrapped to (−π, π]. Units SI (m, m/s, rad). Near pitch ±90°
 (loops, vertical climbs) a rotation has two Euler triples, (φ, θ, ψ) and (φ+π, ±π−θ, ψ+π);
 the error is taken against whichever of the reference's two is nearer the solution's, so a
-solution and a reference on different branches do not show a spurious 180° error.
+solution and a reference on different branches do not show a spurious 180° error. Within a
+couple of degrees of ±90° roll and heading are individually ill-defined (only φ ∓ ψ is), so
+their separate errors there can be large although the rotation error is small.
 
 :class:`ErrorStream` does this streaming: reference and solution records are pushed as they
 come (time-ordered within each channel); errors are returned for every solution epoch the
