@@ -62,6 +62,9 @@ def test_rrd_round_trip(tmp_path) -> None:
               "/gnss/outage", "/bias/gyro_x_dph", "/innovation/gnss_velocity/nis", "/events"):
         assert e in ents, (e, sorted(ents))
     assert not list(tmp_path.glob(".*partial*"))
+    from rerun.chunk import RrdReader
+
+    assert len(RrdReader(str(out)).blueprints()) == 1     # the default layout travels with the file
 
 
 def test_rrd_abort_leaves_nothing(tmp_path) -> None:

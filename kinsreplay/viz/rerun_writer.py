@@ -22,7 +22,8 @@ position, declared with ``ViewCoordinates.FRD`` = x north, y east, z down):
 * ``innovation/<source>/{nis,r0,r1,r2}`` (source: gnss_position, gnss_velocity, ...);
 * ``airdata/{ias_mps,tas_mps,mach,h_abs_m,h_rel_m,vz_mps}``; ``events`` — ``TextLog``.
 
-The file is written under a temporary name and renamed when complete (as
+A default blueprint (:func:`default_blueprint`) travels with the file. The file is written
+under a temporary name and renamed when complete (as
 :func:`kinsreplay.fileio.atomic_output`), so an interrupted run leaves no complete-looking .rrd.
 """
 
@@ -55,6 +56,24 @@ _AIR_FIELDS = ("ias_mps", "tas_mps", "mach", "h_abs_m", "h_rel_m", "vz_mps")
 _COLORS = {"solution": (230, 90, 30, 255), "reference": (40, 120, 230, 255)}
 
 
+def default_blueprint() -> object:
+    """The viewer layout: map and local 3D view on the left; attitude, errors (with the GNSS
+    outage step series on both), biases / innovations / air data and the event log on the right."""
+    import rerun.blueprint as rrb
+
+    def series(origin: str, name: str) -> object:
+        return rrb.TimeSeriesView(origin=origin, contents=["$origin/**", "/gnss/outage"], name=name)
+
+    return rrb.Blueprint(rrb.Horizontal(
+        rrb.Vertical(rrb.MapView(origin="map", name="Map (solution, reference)"),
+                     rrb.Spatial3DView(origin="world", name="Local NED (x north, y east, z down)")),
+        rrb.Vertical(series("attitude", "Attitude, deg"), series("errors", "Errors: m, m/s, deg"),
+                     rrb.Tabs(series("bias", "Estimated biases"), series("innovation", "Innovations, NIS"),
+                              series("airdata", "Air data")),
+                     rrb.TextLogView(origin="events", name="Events")),
+        column_shares=[2, 3]))
+
+
 class RerunWriter:
     """Streams a replay's channels into ``path`` (.rrd), block by block."""
 
@@ -70,7 +89,7 @@ class RerunWriter:
             raise KinsError(f"{self.path}: output folder {self.path.parent} does not exist")
         self._tmp = partial_path(self.path)
         self.rec = rr.RecordingStream(application_id)
-        self.rec.save(str(self._tmp))
+        self.rec.save(str(self._tmp), default_blueprint=default_blueprint())
         self.rec.log("world", rr.ViewCoordinates.FRD, static=True)
         self.rec.log("gnss/outage", rr.SeriesLines(names="GNSS outage (1 = withheld)",
                                                    interpolation_mode="StepAfter"), static=True)
