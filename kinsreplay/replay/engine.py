@@ -11,7 +11,8 @@ Order of operations (DESIGN.md; the engine owns it, the modes own the numerics):
    (:meth:`kinsreplay.store.McapReader.iter_blocks`): IMU checks
    (:func:`kinsreplay.nav.imu_checks.check_imu`, with the previous block's last sample so gaps
    across blocks are seen) → gyro compensation (:class:`kinsreplay.nav.gyrocomp.GyroCompensator`)
-   → the aiding records gated (below) → ``mode.step_block`` → outputs
+   (the compensated samples written as ``/imu/compensated``, schema ``kins.Imu``; ``/imu`` is
+   copied raw) → the aiding records gated (below) → ``mode.step_block`` → outputs
    (:class:`kinsreplay.replay.outputs.OutputSink`), air data
    (:class:`kinsreplay.nav.airdata.AirDataComputer`) in every mode when ``/air`` exists;
 4. ``mode.finish()``; with ``--smooth`` the forward solution is read back block by block and
@@ -49,6 +50,7 @@ from kinsreplay.channels import (
     AIR,
     GNSS,
     IMU,
+    IMU_COMPENSATED,
     NAV_AIRDATA,
     NAV_SOLUTION,
     REFERENCE,
@@ -300,6 +302,8 @@ def run_replay(input_path: str | Path, output_path: str | Path, options: ReplayO
                     fwd_writer = stack.enter_context(McapWriter(forward_tmp)) if options.smooth else None
                     for _t0, t1, block in _blocks(reader, read_topics, rc["block_s"], bar, rec_start):
                         imu = imu_stage(block[IMU])
+                        if imu_stage.compensator is not None and len(imu):
+                            w.write_records(IMU_COMPENSATED, imu, schema="kins.Imu")
                         imu = imu[imu["time_s"] > initial.time_s]
                         aids = {c: gates[c](block[c]) for c in aid_topics}
                         if GNSS in aids and outages and len(aids[GNSS]):
@@ -324,10 +328,14 @@ def run_replay(input_path: str | Path, output_path: str | Path, options: ReplayO
                 evs.finish()
                 if rrd is not None:
                     rrd.log_outages(outages, rec_start)
-                w.copy_channels(reader, [t for t in topics if not t.startswith(("/nav/", "/replay/"))])
+                produced = {IMU_COMPENSATED} if imu_stage.compensator is not None else set()
+                w.copy_channels(reader, [t for t in topics
+                                         if not t.startswith(("/nav/", "/replay/")) and t not in produced])
                 imu_counts = imu_stage.counts()
                 counts = {
                     "imu_samples_read": imu_stage.samples_in, "imu_samples_kept": imu_stage.samples_out,
+                    "written_imu_compensated": (imu_stage.samples_out
+                                                if imu_stage.compensator is not None else 0),
                     "gnss_withheld_in_outages": withheld,
                     **{f"{c.strip('/')}_accepted": g.accepted for c, g in gates.items()},
                     **{f"{c.strip('/')}_rejected": g.rejected for c, g in gates.items()},
