@@ -14,7 +14,7 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from kinsreplay.nav._error_state import ATT, BG, GB, N_SENSOR, N_STATES, POS, SG, VEL, apply_correction
+from kinsreplay.nav._error_state import ATT, BG, GB, N_SENSOR, N_STATES, POS, SG, VEL, WIND, apply_correction
 from kinsreplay.nav.attitude import euler_to_quat
 from kinsreplay.nav.measurements import (
     air_velocity,
@@ -45,6 +45,7 @@ def _error(seed: int, scale: float) -> np.ndarray:
     x[BG:BG + 3] = rng.normal(0, 1e-4, 3) * scale
     x[SG:SG + 3] = rng.normal(0, 1e-3, 3) * scale
     x[GB:GB + 3] = rng.normal(0, 0.5, 3) * scale
+    x[WIND:WIND + 2] = rng.normal(0, 3.0, 2) * scale
     return x
 
 
@@ -107,7 +108,7 @@ def test_air_velocity_nonholonomic_zupt_baro_jacobians(roll, pitch, heading, tas
 
     def air(n, b):
         y, H, r = _buffers()
-        return y, H, air_velocity(n, tas, 0.05, 3.0, y, H, r)
+        return y, H, air_velocity(n, tas, 0.05, 3.0, b[12:14], y, H, r)
 
     def nhc(n, b):
         y, H, r = _buffers()
@@ -134,7 +135,7 @@ def test_invalid_records_give_no_rows() -> None:
                          y, H, r) == 0
     bad_vel = np.array([1.0, math.nan, 0.0])
     assert gnss_velocity(nav, bad_vel, 0.1, 0.1, np.zeros(3), np.zeros(3), y, H, r) == 0
-    assert air_velocity(nav, math.nan, 0.0, 3.0, y, H, r) == 0
+    assert air_velocity(nav, math.nan, 0.0, 3.0, np.zeros(2), y, H, r) == 0
     assert baro_altitude(nav, math.nan, 3.0, y, H, r) == 0
     # the fix's own sigma wins over the default; a NaN sigma falls back to it
     m = gnss_position(nav, nav[7], nav[8], nav[9], np.array([0.5, np.nan, 2.0]), np.array([9.0, 8.0, 7.0]),

@@ -1,11 +1,12 @@
-"""The 21-state INS error model in the local NED frame (private numba kernels).
+"""The 23-state INS error model in the local NED frame (private numba kernels).
 
 The **phi-angle formulation** (attitude error resolved in the navigation frame, Groves's
 delta-psi^n_nb; not the psi-angle wander-frame form) of Groves (2013) sec. 14.2.4
 (local-navigation-frame error equations 14.64-14.71, with the small position-coupling terms
 dropped) and Titterton & Weston (2004) sec. 12.3.
 
-Error state (all "estimated minus true" except the sensor terms), float64[15]:
+Error state (all "estimated minus true" except the sensor, GNSS-error and wind terms, which are
+"true minus estimated"), float64[23]:
 
 ====  =====================  ======  ======================================================
 idx   quantity               unit    definition
@@ -17,10 +18,12 @@ idx   quantity               unit    definition
 12-14 b_a (FRD)              m/s^2   residual accelerometer bias, same convention
 15-17 s_g (FRD)              1       residual gyro scale-factor error (measured = (1+s) true + b)
 18-20 beta_N, beta_E, beta_D m       time-correlated GNSS position error (Gauss-Markov)
+21-22 w_N, w_E               m/s     horizontal wind (baro-inertial air-velocity model)
 ====  =====================  ======  ======================================================
 
-States 15-20 are optional (``ins_gnss.estimate_gyro_scale``, ``estimate_gnss_bias``); an
-estimator switches states off with its mask (see ``_filter_kernels``).
+States 15-22 are optional (``ins_gnss.estimate_gyro_scale``, ``estimate_gnss_bias``,
+``baro_inertial.estimate_wind``); an estimator switches states off with its mask (see
+``_filter_kernels``).
 
 Continuous dynamics ``x' = F x + w``::
 
@@ -30,6 +33,7 @@ Continuous dynamics ``x' = F x + w``::
     b'   = -b / tau + w_b                                (first-order Gauss-Markov)
     s_g' = w_s                                           (random constant, small noise)
     beta' = -beta / tau_gnss + w_beta                     (Gauss-Markov)
+    w'   = w_w                                           (random walk: the wind drifts slowly)
 
 with ``f`` the specific force in the body frame, ``w_in = w_ie + w_en`` and
 ``F_psi_v = [[0, -1/(R_N+h), 0], [1/(R_M+h), 0, 0], [0, tan(lat)/(R_N+h), 0]]``
@@ -39,7 +43,7 @@ Gauss-Markov terms.
 
 Closed-loop feedback (:func:`apply_correction`): position and velocity minus their errors,
 attitude ``q <- q(-psi) (x) q`` (left multiplication: a rotation of the navigation frame), the
-sensor-error and GNSS-error estimates added to their running estimates.
+sensor-error, GNSS-error and wind estimates added to their running estimates.
 """
 
 from __future__ import annotations
@@ -52,15 +56,15 @@ from numba import njit
 from kinsreplay.nav.attitude import quat_from_rotvec, quat_mul, quat_normalize, quat_to_dcm, skew
 from kinsreplay.nav.earth import gravity, omega_en_ned, omega_ie_ned, radii
 
-N_STATES = 21
-POS, VEL, ATT, BG, BA, SG, GB = 0, 3, 6, 9, 12, 15, 18
-N_SENSOR = 12  # running estimates: gyro bias, accel bias, gyro scale, GNSS position error
+N_STATES = 23
+POS, VEL, ATT, BG, BA, SG, GB, WIND = 0, 3, 6, 9, 12, 15, 18, 21
+N_SENSOR = 14  # running estimates: gyro bias, accel bias, gyro scale, GNSS position error, wind N/E
 
 
 @njit(cache=True)
 def system_matrix(nav: np.ndarray, f_b: np.ndarray, w_b: np.ndarray, tau_g: float, tau_a: float,
                   tau_gnss: float) -> np.ndarray:
-    """F (21, 21) of the error model at navigation state ``nav`` (strapdown layout, float64[10]),
+    """F (23, 23) of the error model at navigation state ``nav`` (strapdown layout, float64[10]),
     mean body specific force ``f_b`` (m/s^2, FRD) and angular rate ``w_b`` (rad/s) over the
     propagation interval; ``tau_*`` the Gauss-Markov correlation times (s)."""
     F = np.zeros((N_STATES, N_STATES))
@@ -98,7 +102,7 @@ def system_matrix(nav: np.ndarray, f_b: np.ndarray, w_b: np.ndarray, tau_g: floa
 def apply_correction(nav: np.ndarray, bias: np.ndarray, x: np.ndarray) -> None:
     """Feed the error estimate ``x`` back into ``nav`` (float64[10]) and ``bias`` (float64[12]:
     gyro bias rad/s, accel bias m/s^2 (FRD, subtracted from the measurements), gyro scale-factor
-    error (1), GNSS position error N, E, D (m)), in place."""
+    error (1), GNSS position error N, E, D (m); float64[14] adds the wind N, E (m/s)), in place."""
     lat = nav[7]
     h = nav[9]
     RM, RN = radii(lat)
@@ -115,3 +119,6 @@ def apply_correction(nav: np.ndarray, bias: np.ndarray, x: np.ndarray) -> None:
         bias[3 + i] += x[BA + i]
         bias[6 + i] += x[SG + i]
         bias[9 + i] += x[GB + i]
+    if bias.shape[0] >= N_SENSOR:
+        bias[12] += x[WIND]
+        bias[13] += x[WIND + 1]

@@ -1,7 +1,7 @@
 """The compiled per-block loop shared by the INS/GNSS and baro-inertial filters (private).
 
 One kernel call integrates a block of IMU samples with B's ``strapdown_step`` (bias-corrected
-increments), propagates the 21-state error covariance at a decimated rate (the transition
+increments), propagates the 23-state error covariance at a decimated rate (the transition
 matrix built from the mean specific force of the interval, :func:`kinsreplay.nav.kalman.discretize`),
 applies the due measurement updates (models of :mod:`kinsreplay.nav.measurements`, chi-square
 gated, sequential scalar Joseph updates), feeds the estimate back (closed loop) and writes one
@@ -18,9 +18,10 @@ solution row per IMU sample.  The order of operations per IMU sample k (time t_k
 
 The estimators differ only in which error states are *active* (mask; an inactive state has
 zero covariance, zero process noise and is never updated) and in their process noise:
-``full`` all 21 (or 15 with the optional scale-factor and GNSS-error states off),
+``full`` the first 21 (or 15 with the optional scale-factor and GNSS-error states off),
 ``paper`` = [dr_N, dr_E, dv, psi] (the paper's X = [phi, lambda, dV, alpha]),
-``baro`` = [dv_N, dv_E, psi_N, psi_E] (the paper's Algorithm 2) + [dr_D, dv_D] (vertical channel).
+``baro`` = [dv_N, dv_E, psi_N, psi_E] (the paper's Algorithm 2) + [dr_D, dv_D] (vertical channel)
+(+ the wind [w_N, w_E] with ``baro_inertial.estimate_wind``).
 
 Layouts of the persistent arrays (``misc``) and configuration vector (``cfg``) are the ``M_*``
 and ``C_*`` indices below.  Event codes: 1 mode switch (a = new mode, b = old mode),
@@ -44,6 +45,7 @@ from kinsreplay.nav._error_state import (
     POS,
     SG,
     VEL,
+    WIND,
     apply_correction,
     system_matrix,
 )
@@ -120,6 +122,7 @@ C_TAU_GB = 43
 C_AOA0 = 44
 C_AOA_PER_G = 45
 C_AOA_VREF = 46
+C_Q_WIND = 47
 N_CFG = 48
 
 # misc indices
@@ -183,6 +186,8 @@ def _propagate(nav, P, Phi_acc, misc, cfg, active):
         qc[BA + i] = cfg[C_Q_BA] * active[BA + i]
         qc[SG + i] = cfg[C_Q_SG] * active[SG + i]
         qc[GB + i] = (cfg[C_Q_GB_H] if i < 2 else cfg[C_Q_GB_V]) * active[GB + i]
+    for i in range(2):
+        qc[WIND + i] = cfg[C_Q_WIND] * active[WIND + i]
     Phi, Qd = discretize_diag(F, qc, dt)
     misc[M_GRAVITY] = gravity(nav[7], nav[9])
     propagate(P, Phi, Qd)
@@ -297,8 +302,8 @@ def filter_block(t, dt, gyro, acc, gnss, air, nav, prev, P, bias, active, misc, 
     """Run one block.  Inputs: IMU ``t, dt`` (N,), ``gyro`` (N,3) rad/s, ``acc`` (N,3) m/s^2;
     ``gnss`` (M, 12): t, lat, lon, alt, vn, ve, vd, std_n, std_e, std_d, vel_std, unused;
     ``air`` (A, 3): t, TAS (m/s), barometric height (m, ellipsoidal-referred).  Persistent
-    state (in place): ``nav`` (10), ``prev`` (6: previous dtheta, dv), ``P`` (21,21), ``bias``
-    (6), ``misc``, ``Phi_acc``/``P_minus`` (smoother bookkeeping).  Outputs: ``sol`` (N, 21),
+    state (in place): ``nav`` (10), ``prev`` (6: previous dtheta, dv), ``P`` (23,23), ``bias``
+    (14), ``misc``, ``Phi_acc``/``P_minus`` (smoother bookkeeping).  Outputs: ``sol`` (N, 21),
     ``inn``, ``bias_out``, ``ev`` and the smoother arrays ``sm_*``; ``counts`` receives the
     rows written: [inn, bias, ev, smoother]."""
     n = t.shape[0]
@@ -446,7 +451,7 @@ def filter_block(t, dt, gyro, acc, gnss, air, nav, prev, P, bias, active, misc, 
             if misc[M_AIR_TAS] >= cfg[C_MIN_TAS]:
                 aoa = angle_of_attack(misc[M_LAST_FZ], misc[M_AIR_TAS], cfg[C_AOA0], cfg[C_AOA_PER_G],
                                       cfg[C_AOA_VREF])
-                m = air_velocity(nav, misc[M_AIR_TAS], aoa, cfg[C_AIR_STD], y, H, r)
+                m = air_velocity(nav, misc[M_AIR_TAS], aoa, cfg[C_AIR_STD], bias[12:14], y, H, r)
                 if m > 0:
                     ok, n_inn, n_ev = _update(ta, SRC_AIR_VEL, m, y, H, r, x, P, active, gates,
                                               cfg, misc, True, inn, n_inn, ev, n_ev)

@@ -17,7 +17,7 @@ import numpy as np
 from kinsreplay import channels
 from kinsreplay.errors import ConfigError
 from kinsreplay.nav import _filter_kernels as K  # noqa: N812
-from kinsreplay.nav._error_state import ATT, BA, BG, GB, N_SENSOR, N_STATES, POS, SG, VEL
+from kinsreplay.nav._error_state import ATT, BA, BG, GB, N_SENSOR, N_STATES, POS, SG, VEL, WIND
 from kinsreplay.nav.interfaces import BlockResult, InitialState
 from kinsreplay.nav.kalman import gate_thresholds
 from kinsreplay.nav.measurements import (
@@ -41,10 +41,52 @@ SOLUTION_FIELDS = ("time_s", "lat_rad", "lon_rad", "alt_m", "vn_mps", "ve_mps", 
 
 #: active error states per estimator (see nav/_filter_kernels.py)
 ACTIVE = {
-    "full": np.ones(N_STATES),
-    "paper": np.array([1, 1, 0, 1, 1, 1, 1, 1, 1] + [0] * 12, dtype=float),
-    "baro": np.array([0, 0, 1, 1, 1, 1, 1, 1, 0] + [0] * 12, dtype=float),
+    "full": np.array([1] * 21 + [0] * 2, dtype=float),
+    "paper": np.array([1, 1, 0, 1, 1, 1, 1, 1, 1] + [0] * 14, dtype=float),
+    "baro": np.array([0, 0, 1, 1, 1, 1, 1, 1, 0] + [0] * 14, dtype=float),
 }
+
+VEHICLES = ("auto", "ground", "air")
+
+
+def resolve_vehicle(setting: str, metadata: dict[str, dict[str, str]] | None = None,
+                    aids: dict[str, np.ndarray] | None = None) -> tuple[str | None, str]:
+    """The vehicle type (``"ground"`` or ``"air"``) for ``ins_gnss.vehicle`` and how it was
+    decided; ``(None, ...)`` when ``"auto"`` cannot decide yet (no metadata and no block seen).
+
+    ``"auto"``: the recording's ``simulation`` metadata record names the scenario (``drive`` and
+    ``static`` are ground vehicles, ``flight`` an aircraft); otherwise the first block's aids:
+    no ``/air`` channel, or ``/air`` without a total (pitot) pressure, is a ground vehicle (an
+    aircraft has a pitot-static system), ``/air`` with total pressures an aircraft.
+    """
+    if setting not in VEHICLES:
+        raise ConfigError(f"ins_gnss.vehicle must be one of {', '.join(VEHICLES)}, got '{setting}'")
+    if setting != "auto":
+        return setting, "configured"
+    scenario = (metadata or {}).get("simulation", {}).get("scenario")
+    if scenario in ("drive", "static"):
+        return "ground", f"auto: simulated scenario '{scenario}'"
+    if scenario == "flight":
+        return "air", "auto: simulated scenario 'flight'"
+    if aids is None:
+        return None, "auto: undecided"
+    air = aids.get(channels.AIR)
+    if air is None:
+        return "ground", "auto: no /air channel"
+    if len(air) and "p_total_pa" in air.dtype.names and np.any(np.isfinite(air["p_total_pa"])):
+        return "air", "auto: /air has total (pitot) pressures"
+    if len(air) == 0:
+        return None, "auto: undecided"
+    return "ground", "auto: /air without total (pitot) pressure"
+
+
+def _add_mounting_std(records: np.ndarray, std_rad: float) -> None:
+    """Add the unobservable IMU-to-body misalignment ``std_rad`` (1-sigma per axis) in quadrature
+    to the roll, pitch and heading 1-sigma fields of ``/nav/solution`` records, in place."""
+    if std_rad <= 0.0:
+        return
+    for f in ("roll_std_rad", "pitch_std_rad", "heading_std_rad"):
+        records[f] = np.hypot(records[f], std_rad)
 
 
 def _finite(a: Any) -> np.ndarray:
@@ -87,7 +129,8 @@ class FusionMode:
     name = "fusion"
 
     def __init__(self, config: dict[str, Any], initial: InitialState, estimator: str,
-                 normal_mode: int, smooth: bool) -> None:
+                 normal_mode: int, smooth: bool,
+                 metadata: dict[str, dict[str, str]] | None = None) -> None:
         if estimator not in ACTIVE:
             raise ConfigError(f"unknown estimator '{estimator}' (known: full, paper)")
         self.estimator = estimator
@@ -150,7 +193,11 @@ class FusionMode:
         cfg[K.C_AOA0] = bi["aoa_zero_lift_deg"] * DEG
         cfg[K.C_AOA_PER_G] = bi["aoa_per_g_deg"] * DEG
         cfg[K.C_AOA_VREF] = bi["aoa_ref_speed_mps"]
-        cfg[K.C_NHC] = float(ig["nhc_enabled"] and estimator != "baro")
+        # the non-holonomic constraint: full estimator, ground vehicles (decided now or at the
+        # first block, see resolve_vehicle), unless nhc_enabled = false
+        self.nhc_wanted = bool(ig["nhc_enabled"] and estimator == "full")
+        self.vehicle, self.vehicle_source = resolve_vehicle(ig["vehicle"], metadata)
+        cfg[K.C_NHC] = float(self.nhc_wanted and self.vehicle == "ground")
         cfg[K.C_NHC_STD] = ig["nhc_std_mps"]
         cfg[K.C_NHC_MIN_SPEED] = ig["nhc_min_speed_mps"]
         cfg[K.C_ZUPT] = float(ig["zupt_enabled"])
@@ -168,6 +215,9 @@ class FusionMode:
         cfg[K.C_NORMAL_MODE] = normal_mode
         cfg[K.C_SMOOTH] = float(smooth)
         cfg[K.C_SM_DT] = ig["smoother_store_interval_s"]
+        self.estimate_wind = bool(estimator == "baro" and bi["estimate_wind"])
+        cfg[K.C_Q_WIND] = (bi["wind_rw_mps_per_sqrth"] / 60.0) ** 2
+        self.mounting_std = ig["imu_body_misalignment_mrad"] * 1e-3 if estimator == "full" else 0.0
         self.cfg = cfg
         self.gates = gate_thresholds(ig["gate_probability"], 6)
 
@@ -186,6 +236,7 @@ class FusionMode:
         if estimator == "full":
             self.active[SG:SG + 3] = float(scale_states)
             self.active[GB:GB + 3] = float(gnss_states)
+        self.active[WIND:WIND + 2] = float(self.estimate_wind)
         att_std = _finite(initial.att_std_rad)
         level_key = bi["init_level_std_deg"] if estimator == "baro" else ig["init_level_std_deg"]
         level = np.nanmax(att_std[:2]) if np.any(np.isfinite(att_std[:2])) else level_key * DEG
@@ -202,6 +253,7 @@ class FusionMode:
             P[BA + i, BA + i] = (ig["init_acc_bias_std_mg"] * 1e-3 * 9.80665) ** 2
             P[SG + i, SG + i] = (config["sensors"]["gyro"]["scale_factor_ppm"] * 1e-6) ** 2
             P[GB + i, GB + i] = corr ** 2
+        P[WIND, WIND] = P[WIND + 1, WIND + 1] = bi["init_wind_std_mps"] ** 2
         P[ATT, ATT] = P[ATT + 1, ATT + 1] = level ** 2
         P[ATT + 2, ATT + 2] = heading_std ** 2
         self.misc = np.zeros(K.N_MISC)
@@ -263,6 +315,9 @@ class FusionMode:
     # -- NavigationMode ------------------------------------------------------------------------
     def step_block(self, imu: np.ndarray, aids: dict[str, np.ndarray]) -> BlockResult:
         """Run the filter over one block of ``kins.Imu`` records with its aiding records."""
+        if self.vehicle is None:
+            self.vehicle, self.vehicle_source = resolve_vehicle("auto", None, aids)
+            self.cfg[K.C_NHC] = float(self.nhc_wanted and self.vehicle == "ground")
         n = len(imu)
         t = np.ascontiguousarray(imu["time_s"], dtype=float)
         dt = np.ascontiguousarray(imu["dt_s"], dtype=float)
@@ -303,6 +358,7 @@ class FusionMode:
 
     def _records(self, sol: np.ndarray, inn: np.ndarray, bias: np.ndarray) -> dict[str, np.ndarray]:
         records = {channels.NAV_SOLUTION: _pack(channels.NAV_SOLUTION, sol[:, :19], sol[:, 19:21], 3)}
+        _add_mounting_std(records[channels.NAV_SOLUTION], self.mounting_std)
         records[channels.NAV_INNOVATION] = _pack_innovations(inn)
         if self.estimator == "full":
             records[channels.NAV_SENSOR_BIAS] = _pack(channels.NAV_SENSOR_BIAS, bias, None, 0)
@@ -339,7 +395,9 @@ class FusionMode:
             raise RuntimeError("this mode was built with smooth=False")
         if not self._smoothed_ready:
             self.finish()
-        return self.smoother.apply(solution_block)
+        out = self.smoother.apply(solution_block)
+        _add_mounting_std(out, self.mounting_std)
+        return out
 
     def _heading_source(self) -> str:
         if not self.heading_unknown:
@@ -370,7 +428,14 @@ class FusionMode:
             "acc_bias_final_mg": [round(float(v) / 9.80665e-3, 4) for v in self.bias[3:6]],
             "gyro_scale_final_ppm": [round(float(v) * 1e6, 1) for v in self.bias[6:9]],
             "gnss_error_final_m": [round(float(v), 3) for v in self.bias[9:12]],
+            "vehicle": f"{self.vehicle or 'undecided'} ({self.vehicle_source})",
+            "nhc": bool(self.cfg[K.C_NHC]),
         }
+        if self.estimate_wind:
+            w = self.bias[12:14]
+            md["wind_final_mps"] = [round(float(v), 2) for v in w]
+            md["wind_final_std_mps"] = [round(math.sqrt(max(float(self.P[WIND + i, WIND + i]), 0.0)), 2)
+                                        for i in range(2)]
         if self.smoother is not None:
             md["smoother_epochs"] = self.smoother.epochs
             md["smoother_stored_mb"] = round(self.smoother.stored_bytes() / 1e6, 2)

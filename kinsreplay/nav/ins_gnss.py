@@ -13,9 +13,11 @@ Groves (2013) ch. 14 / Titterton & Weston ch. 12 (:mod:`kinsreplay.nav._error_st
 position, velocity, attitude errors, gyro and accelerometer biases (first-order Gauss-Markov,
 process noise from ``[sensors.gyro]``/``[sensors.accel]``), gyro scale-factor errors and the
 time-correlated GNSS position error (both optional, on by default: 21 states), GNSS position
-with antenna lever arm
-and velocity (R from each fix's ``pos_std_*``/``vel_std_mps`` when present), optional
-non-holonomic constraint, zero-velocity updates when standing still, chi-square gating.
+with antenna lever arm and velocity (R from each fix's ``pos_std_*``/``vel_std_mps`` when
+present), the non-holonomic constraint for ground vehicles (``ins_gnss.vehicle``; Groves
+sec. 15.4.1), zero-velocity updates when standing still, chi-square gating.  The reported
+attitude 1-sigmas include the unobservable IMU-to-body misalignment
+(``imu_body_misalignment_mrad``).
 
 GNSS outages: after ``gnss_timeout_s`` without a fix the solution runs free-inertial (mode 3)
 or, with ``outage_mode = "baro-inertial"`` and ``/air`` recorded, baro-inertial (mode 1: the
@@ -42,7 +44,12 @@ class InsGnssMode(FusionMode):
     written off from the gyros, and a ``method`` containing ``"heading-unknown"`` starts the
     in-motion heading alignment of :mod:`kinsreplay.nav.init_motion`; ``estimator``: ``"full"``
     or ``"paper"``; ``smooth``: keep what the RTS smoother needs, so that after :meth:`finish`
-    :meth:`smoothed` returns smoothed copies of the forward ``/nav/solution`` blocks.
+    :meth:`smoothed` returns smoothed copies of the forward ``/nav/solution`` blocks;
+    ``metadata``: the recording's metadata records (``McapReader.metadata()``), used by
+    ``ins_gnss.vehicle = "auto"`` (a ``simulation`` record names the scenario); without it the
+    vehicle type is decided from the first block's ``/air`` aids (see
+    :func:`kinsreplay.nav._fusion_mode.resolve_vehicle`).  Ground vehicles get the
+    non-holonomic constraint (``nhc_enabled``).
 
     Outputs per block: ``/nav/solution`` at every IMU epoch (mode 2, 3 or 1; the filter's
     1-sigma fields), ``/nav/innovation`` per measurement update, ``/nav/sensor_bias`` at each
@@ -52,7 +59,7 @@ class InsGnssMode(FusionMode):
     name = "ins-gnss"
 
     def __init__(self, config: dict[str, Any], initial: InitialState, estimator: str = "full",
-                 smooth: bool = False) -> None:
+                 smooth: bool = False, metadata: dict[str, dict[str, str]] | None = None) -> None:
         if estimator not in ("full", "paper"):
             raise ConfigError(f"unknown estimator '{estimator}' (known: full, paper)")
-        super().__init__(config, initial, estimator, normal_mode=2, smooth=smooth)
+        super().__init__(config, initial, estimator, normal_mode=2, smooth=smooth, metadata=metadata)

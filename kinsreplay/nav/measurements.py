@@ -5,7 +5,7 @@ NED, v NED m/s, lat, lon rad, h m) and one aiding record to
 
 - the residual ``y = predicted - measured`` ("INS minus aid", the sign of the paper's
   baro-inertial Z; the INS/GNSS Z of the paper is its negative),
-- the rows ``H`` mapping the 15-element error state of :mod:`kinsreplay.nav._error_state`
+- the rows ``H`` mapping the 23-element error state of :mod:`kinsreplay.nav._error_state`
   (estimated minus true) to ``y`` (so ``y = H x + noise``),
 - the noise variances ``r`` (diagonal R),
 
@@ -23,7 +23,7 @@ import math
 import numpy as np
 from numba import njit
 
-from kinsreplay.nav._error_state import ATT, BG, GB, POS, SG, VEL
+from kinsreplay.nav._error_state import ATT, BG, GB, POS, SG, VEL, WIND
 from kinsreplay.nav.attitude import quat_to_dcm, skew
 from kinsreplay.nav.earth import radii
 
@@ -101,14 +101,17 @@ def gnss_velocity(nav: np.ndarray, vel: np.ndarray, std: float, default_std: flo
 
 
 @njit(cache=True)
-def air_velocity(nav: np.ndarray, tas: float, aoa: float, std: float, y: np.ndarray, H: np.ndarray,
-                 r: np.ndarray) -> int:
+def air_velocity(nav: np.ndarray, tas: float, aoa: float, std: float, wind: np.ndarray, y: np.ndarray,
+                 H: np.ndarray, r: np.ndarray) -> int:
     """The paper's Algorithm 2: ``Z = V_ins - A [V_true, 0, 0]^T`` on the horizontal axes (N, E).
 
     ``aoa`` (rad) optionally rotates the air velocity into the body x-z plane,
-    ``t = V_true [cos aoa, 0, sin aoa]`` (FRD; 0 = the paper's model).  Sideslip and wind are not
-    modelled: they enter as measurement error (``std``, m/s, tuned in ``baro_inertial.toml``).
-    ``H = [0, I_h, [(C t) x]_h, 0, ...]``.
+    ``t = V_true [cos aoa, 0, sin aoa]`` (FRD; 0 = the paper's model).  ``wind`` (N, E m/s) is
+    the running wind estimate (zeros = the paper's model, wind as measurement error): the ground
+    velocity predicted from the air data is ``A t + w``, so ``Z = V_ins - A t - w``.  Sideslip
+    is not modelled: it enters as measurement error (``std``, m/s, tuned in
+    ``baro_inertial.toml``).  ``H = [0, I_h, [(C t) x]_h, 0, ..., I_h]`` (the wind state, like the sensor terms, is
+    "true minus estimated").
     """
     if not (math.isfinite(tas) and tas > 0.0):
         return 0
@@ -119,8 +122,9 @@ def air_velocity(nav: np.ndarray, tas: float, aoa: float, std: float, y: np.ndar
     S = skew(va)
     H[:2, :] = 0.0
     for i in range(2):
-        y[i] = nav[4 + i] - va[i]
+        y[i] = nav[4 + i] - va[i] - wind[i]
         H[i, VEL + i] = 1.0
+        H[i, WIND + i] = 1.0
         for j in range(3):
             H[i, ATT + j] = S[i, j]
         r[i] = std * std
