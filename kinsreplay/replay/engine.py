@@ -14,7 +14,9 @@ Order of operations (DESIGN.md; the engine owns it, the modes own the numerics):
    (the compensated samples written as ``/imu/compensated``, schema ``kins.Imu``; ``/imu`` is
    copied raw) → the aiding records gated (below) → ``mode.step_block`` → outputs
    (:class:`kinsreplay.replay.outputs.OutputSink`), air data
-   (:class:`kinsreplay.nav.airdata.AirDataComputer`) in every mode when ``/air`` exists;
+   (:class:`kinsreplay.nav.airdata.AirDataComputer`) in every mode when ``/air`` exists, its
+   vertical-speed loop aided by the solution's vertical acceleration at the air epochs
+   (:mod:`kinsreplay.replay.vertical_accel`; ``replay.airdata_inertial``);
 4. ``mode.finish()``; with ``--smooth`` the forward solution is read back block by block and
    passed through ``mode.smoothed`` (the RTS pass), and that is the written ``/nav/solution``;
 5. the input channels are copied, the metadata and the statistics written.
@@ -61,6 +63,7 @@ from kinsreplay.errors import KinsError
 from kinsreplay.nav.interfaces import BlockResult, InitialState, NavigationMode
 from kinsreplay.replay.options import MODE_USES, ReplayOptions, check_channels, resolve_outages
 from kinsreplay.replay.outputs import NAV_SOLUTION_FORWARD, OutputSink, outage_mask
+from kinsreplay.replay.vertical_accel import VerticalAcceleration
 
 ModeFactory = Callable[[ReplayOptions, dict[str, Any], InitialState], NavigationMode]
 
@@ -282,6 +285,7 @@ def run_replay(input_path: str | Path, output_path: str | Path, options: ReplayO
             from kinsreplay.nav.airdata import AirDataComputer
 
             airdata = AirDataComputer(config)
+        vacc = VerticalAcceleration() if rc["airdata_inertial"] else None
         read_topics = [IMU, *aid_topics, *([ref_topic] if ref_topic else [])]
         if AIR in topics and AIR not in read_topics:
             read_topics.append(AIR)
@@ -312,12 +316,11 @@ def run_replay(input_path: str | Path, output_path: str | Path, options: ReplayO
                             aids[GNSS] = aids[GNSS][~inside]
                         if ref_topic and not options.smooth:
                             sink.reference(block[ref_topic])
+                        result = (mode.step_block(imu, aids)
+                                  if len(imu) or any(len(a) for a in aids.values()) else None)
                         if airdata is not None and len(block[AIR]):
-                            sink.records(NAV_AIRDATA, airdata.process(block[AIR]))
-                        if len(imu) == 0 and not any(len(a) for a in aids.values()):
-                            evs.block([], t1)
-                            continue
-                        evs.block(_handle(mode.step_block(imu, aids), sink, fwd_writer), t1)
+                            sink.records(NAV_AIRDATA, _airdata_block(airdata, vacc, block[AIR], result))
+                        evs.block(_handle(result, sink, fwd_writer), t1)
                     evs.block(_handle(mode.finish(), sink, fwd_writer), math.inf)
                 rep = imu_stage.checker.report
                 if rep.rejected or rep.repaired_values or rep.repaired_dt or rep.bridged_gaps:
@@ -337,6 +340,8 @@ def run_replay(input_path: str | Path, output_path: str | Path, options: ReplayO
                     "written_imu_compensated": (imu_stage.samples_out
                                                 if imu_stage.compensator is not None else 0),
                     "gnss_withheld_in_outages": withheld,
+                    "airdata_accel_given": vacc.given if vacc is not None else 0,
+                    "airdata_accel_missing": vacc.missing if vacc is not None else 0,
                     **{f"{c.strip('/')}_accepted": g.accepted for c, g in gates.items()},
                     **{f"{c.strip('/')}_rejected": g.rejected for c, g in gates.items()},
                     **{f"{c.strip('/')}_before_start": g.before_start for c, g in gates.items()},
@@ -406,6 +411,18 @@ def _initialise_with(reader: Any, path: Path, topics: dict[str, Any], mode: str,
             return reader.metadata()
 
     return initialise(_Compensated(), path, topics, mode, config)
+
+
+def _airdata_block(airdata: Any, vacc: VerticalAcceleration | None, air: np.ndarray,
+                   result: BlockResult | None) -> np.ndarray:
+    """``/nav/airdata`` of one block, the vertical-speed loop aided by the solution's vertical
+    acceleration (:mod:`kinsreplay.replay.vertical_accel`) unless ``replay.airdata_inertial`` is off."""
+    if vacc is None:
+        return airdata.process(air)
+    sol = result.records.get(NAV_SOLUTION) if result is not None else None
+    if sol is not None and len(sol):
+        vacc.push_solution(sol["time_s"], sol["vd_mps"])
+    return airdata.process(air, accel_up=vacc.at(air["time_s"]))
 
 
 def _handle(result: BlockResult | None, sink: OutputSink, fwd_writer: Any) -> list[tuple[float, str, str]]:
