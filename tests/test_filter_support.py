@@ -153,9 +153,10 @@ def errors(sol: np.ndarray, run: SimRun) -> dict[str, np.ndarray]:
 
 def flight(duration_s: float = 300.0, rate_hz: float = 200.0, seed: int = 3,
            gyro_bias_dph=(30.0, -25.0, 20.0), acc_bias_mg=(0.5, -0.5, 0.5), aoa_deg: float = 0.0,
-           air_noise_pa: float = 2.0) -> tuple[SimRun, np.ndarray]:
-    """A maneuvering flight at 70 m/s TAS (no wind): banked turns up to 40 deg, climbs and
-    descents; body x along the air velocity (plus ``aoa_deg`` of pitch).  Returns the run and
+           air_noise_pa: float = 2.0, wind_ne: tuple[float, float] = (0.0, 0.0)) -> tuple[SimRun, np.ndarray]:
+    """A maneuvering flight at 70 m/s TAS: banked turns up to 40 deg, climbs and descents; body
+    x along the air velocity (plus ``aoa_deg`` of pitch); a constant horizontal wind ``wind_ne``
+    (N, E m/s; default none) added to the air velocity gives the ground velocity.  Returns the run and
     its ``/air`` records (static and total pressure from C's standard atmosphere, total temperature)."""
     from kinsreplay.nav.airdata import total_pressure
     from kinsreplay.nav.atmosphere import geometric_to_geopotential, pressure, speed_of_sound, temperature
@@ -168,8 +169,8 @@ def flight(duration_s: float = 300.0, rate_hz: float = 200.0, seed: int = 3,
     yaw_rate = 9.81 * np.tan(bank) / V
     heading = 1.0 + np.cumsum(yaw_rate) * dt
     gamma = 5.0 * DEG * np.sin(2 * math.pi * t / 45.0) * np.clip((t - 5.0) / 10.0, 0.0, 1.0)
-    v = np.column_stack([V * np.cos(gamma) * np.cos(heading), V * np.cos(gamma) * np.sin(heading),
-                         -V * np.sin(gamma)])
+    v = np.column_stack([V * np.cos(gamma) * np.cos(heading) + wind_ne[0],
+                         V * np.cos(gamma) * np.sin(heading) + wind_ne[1], -V * np.sin(gamma)])
     lat, lon, h = positions_from_velocity(t, v, 55.4 * DEG, 43.8 * DEG, 800.0)
     q = euler_to_quat_array(bank, gamma + aoa_deg * DEG, heading)
     dth, dv = increments_from_trajectory(t, q, v, lat, lon, h)

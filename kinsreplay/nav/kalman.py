@@ -296,7 +296,7 @@ def gate_thresholds(probability: float, max_dim: int = 6) -> np.ndarray:
     Index 0 is unused (inf).  A measurement of dimension d is rejected when its NIS exceeds
     ``out[d]``; ``probability`` is the fraction of consistent measurements kept (e.g. 0.9999).
     """
-    from scipy.special import chdtri   # inverse survival function of chi-square (light import)
+    from scipy.special import chdtri  # inverse survival function of chi-square (light import)
 
     out = np.full(max_dim + 1, np.inf)
     for d in range(1, max_dim + 1):

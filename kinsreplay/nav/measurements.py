@@ -110,8 +110,8 @@ def air_velocity(nav: np.ndarray, tas: float, aoa: float, std: float, wind: np.n
     the running wind estimate (zeros = the paper's model, wind as measurement error): the ground
     velocity predicted from the air data is ``A t + w``, so ``Z = V_ins - A t - w``.  Sideslip
     is not modelled: it enters as measurement error (``std``, m/s, tuned in
-    ``baro_inertial.toml``).  ``H = [0, I_h, [(C t) x]_h, 0, ..., I_h]`` (the wind state, like the sensor terms, is
-    "true minus estimated").
+    ``baro_inertial.toml``).  ``H = [0, I_h, [(C t) x]_h, 0, ..., I_h]`` (the wind state, like
+    the sensor terms, is "true minus estimated").
     """
     if not (math.isfinite(tas) and tas > 0.0):
         return 0
