@@ -19,7 +19,8 @@ from kinsreplay.errors import KinsError
 
 def compare_modes(input_path: str | Path, modes: list[str], estimator: str = "full",
                   gnss_outages: list[tuple[float, float]] | None = None, config_path: Path | None = None,
-                  against: str | None = None, quiet: bool = True) -> dict[str, dict[str, Any]]:
+                  against: str | None = None, quiet: bool = True, stats_from_s: float | None = None
+                  ) -> dict[str, dict[str, Any]]:
     """{mode: stats JSON} for each of ``modes`` replayed on ``input_path``."""
     from kinsreplay.replay.engine import run_replay
     from kinsreplay.replay.options import MODES, ReplayOptions
@@ -35,7 +36,8 @@ def compare_modes(input_path: str | Path, modes: list[str], estimator: str = "fu
     with tempfile.TemporaryDirectory(prefix="kins-compare-") as tmp:
         for m in modes:
             opts = ReplayOptions(mode=m, estimator=estimator, gnss_outages=list(gnss_outages or []),
-                                 config_path=config_path, against=against, quiet=quiet)
+                                 config_path=config_path, against=against, quiet=quiet,
+                                 stats_from_s=stats_from_s)
             results[m] = run_replay(input_path, Path(tmp) / f"{m}.mcap", opts)
     return results
 

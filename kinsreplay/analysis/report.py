@@ -1,9 +1,10 @@
 """The statistics of a replay output, recomputed from the file alone (``kins-replay stats``).
 
-Reads the run's metadata (mode, estimator, outages, recovery rule, solution span, IMU count and
-wall time — the throughput is the replay's own) and the errors: ``/nav/error`` as written when
-the reference asked for is the one the replay used, else recomputed from ``/nav/solution``
-against the other reference channel copied into the file (``--against truth|reference``).
+Reads the run's metadata (mode, estimator, outages, recovery rule, statistics window, solution
+span, IMU count and wall time — the throughput is the replay's own) and the errors:
+``/nav/error`` as written when the reference asked for is the one the replay used, else
+recomputed from ``/nav/solution`` against the other reference channel copied into the file
+(``--against truth|reference``). ``--stats-from S`` recomputes them over another window.
 The accumulation (:class:`kinsreplay.analysis.stats.StatsAccumulator`) does not depend on
 block sizes, so the result equals what ``replay`` printed.
 """
@@ -34,10 +35,22 @@ def run_metadata(reader: Any, path: str | Path) -> dict[str, str]:
     return meta
 
 
-def stats_from_file(path: str | Path, against: str | None = None, block_s: float = 60.0) -> dict[str, Any]:
-    """The stats JSON object of replay output ``path``."""
+def recording_start(run: dict[str, str], topics: dict[str, Any]) -> float:
+    """The recording's start (s): from the run metadata, else the first copied input message."""
+    if run.get("recording_start_s"):
+        return float(run["recording_start_s"])
+    starts = [i.start_s for t, i in topics.items()
+              if i.count and not t.startswith(("/nav/", "/replay/", "/imu/"))]
+    return min(starts) if starts else 0.0
+
+
+def stats_from_file(path: str | Path, against: str | None = None, block_s: float = 60.0,
+                    stats_from_s: float | None = None) -> dict[str, Any]:
+    """The stats JSON object of replay output ``path``; ``stats_from_s`` (s after the
+    recording's start) overrides the replay's statistics window (None: the replay's own)."""
     from kinsreplay.analysis.errors import ErrorStream
     from kinsreplay.analysis.stats import StatsAccumulator, build_stats
+    from kinsreplay.replay.options import check_stats_from
     from kinsreplay.store import McapReader
 
     with McapReader(path) as reader:
@@ -45,7 +58,10 @@ def stats_from_file(path: str | Path, against: str | None = None, block_s: float
         run = run_metadata(reader, path)
         window, factor, hold = json.loads(run["recovery"])
         outages = [tuple(o) for o in json.loads(run["outages"])]
-        acc = StatsAccumulator(outages, window, factor, hold)
+        window_s = (check_stats_from(stats_from_s) if stats_from_s is not None
+                    else float(run.get("stats_from_s") or 0.0))
+        acc = StatsAccumulator(outages, window, factor, hold,
+                               from_time_s=recording_start(run, topics) + window_s)
         used = run.get("reference_channel") or None
         if against is None:
             want = used
@@ -67,4 +83,4 @@ def stats_from_file(path: str | Path, against: str | None = None, block_s: float
             acc.push(stream.finish()[1])
         duration = float(run["solution_end_s"]) - float(run["solution_start_s"])
         return build_stats(run["mode"], run.get("estimator") or None, duration, acc, int(run["imu_samples"]),
-                           float(run["wall_s"]))
+                           float(run["wall_s"]), window_s)

@@ -5,7 +5,9 @@ Per error channel (``horizontal_m``, ``north_m``, ``east_m``, ``down_m``, ``vn_m
 (−180, 180]): ``mean`` (signed: the paper's "mathematical expectation"), ``std`` (population,
 ddof = 0: the paper's СКО), ``rms``, ``p95_abs`` (95th percentile of |error|), ``max_abs`` and
 ``count`` (NaN samples, where the reference has no value, are not counted). With ``count`` 0 the
-figures are ``null``.
+figures are ``null``. Only errors at or after the statistics window's start count
+(``--stats-from S``: S seconds after the recording's start; the issue's targets are "after the
+first 300 s", alignment and convergence excluded); the outage figures are not windowed.
 
 Bounded memory, deterministic: the values are taken in fixed chunks of :data:`CHUNK` samples
 in the order pushed, whatever the block sizes, and the chunks' (n, mean, M2) are merged with
@@ -249,21 +251,27 @@ class StatsAccumulator:
     """All the error statistics of one run, fed ``kins.NavError`` records in time order."""
 
     def __init__(self, outages: list[tuple[float, float]] | None = None, window_s: float = 60.0,
-                 factor: float = 2.0, hold_s: float = 5.0) -> None:
+                 factor: float = 2.0, hold_s: float = 5.0, from_time_s: float = -math.inf) -> None:
+        """``from_time_s``: the error channels count only samples at or after this time (s, the
+        recording's clock; the statistics window); the outage figures see every sample."""
         self.channels = {name: ChannelStats() for name in ERROR_CHANNELS}
         self.outages = [OutageTracker(s, d, window_s, factor, hold_s) for s, d in (outages or [])]
+        self.from_time_s = float(from_time_s)
 
     def push(self, err: np.ndarray) -> None:
-        """Add ``kins.NavError`` records (SI units)."""
+        """Add ``kins.NavError`` records (SI units, time order)."""
         if len(err) == 0:
             return
+        t = err["time_s"]
+        cut = 0 if t[0] >= self.from_time_s else int(np.searchsorted(t, self.from_time_s, side="left"))
         values = {}
         for name, (field, scale) in ERROR_CHANNELS.items():
             v = err[field] * scale if scale != 1.0 else err[field]
             values[name] = v
-            self.channels[name].push(v)
+            if cut < len(v):
+                self.channels[name].push(v[cut:])
         for tracker in self.outages:
-            tracker.push(err["time_s"], values)
+            tracker.push(t, values)
 
     def errors(self) -> dict[str, dict[str, Any]]:
         """The ``errors`` object of the stats JSON."""
@@ -275,13 +283,15 @@ class StatsAccumulator:
 
 
 def build_stats(mode: str, estimator: str | None, duration_s: float, acc: StatsAccumulator,
-                imu_samples: int, wall_s: float) -> dict[str, Any]:
-    """The stats JSON object of DESIGN.md."""
+                imu_samples: int, wall_s: float, stats_from_s: float = 0.0) -> dict[str, Any]:
+    """The stats JSON object of DESIGN.md; ``stats_from_s``: the statistics window's start, s
+    from the recording's start (recorded as given; the accumulator applies it)."""
     rate = imu_samples / wall_s if wall_s > 0 else None
     return {
         "mode": mode,
         "estimator": estimator,
         "duration_s": float(duration_s),
+        "stats_from_s": float(stats_from_s),
         "errors": acc.errors(),
         "outages": acc.outage_results(),
         "throughput": {"imu_samples": int(imu_samples), "wall_s": float(wall_s),

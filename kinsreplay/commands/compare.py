@@ -19,6 +19,8 @@ def command(
     config: Annotated[Path | None, typer.Option("--config", help="User TOML over the defaults.")] = None,
     against: Annotated[str | None, typer.Option("--against", help="truth | reference.")] = None,
     json_out: Annotated[bool, typer.Option("--json", help="Print {mode: stats} JSON only.")] = False,
+    stats_from: Annotated[float | None, typer.Option("--stats-from", metavar="S", help="Error statistics "
+                                                     "from S s after the recording's start.")] = None,
 ) -> None:
     """Replay one recording in several modes and compare their error statistics (with ratios)."""
     import json
@@ -29,7 +31,7 @@ def command(
     names = [m.strip() for m in modes.split(",") if m.strip()]
     results = compare_modes(input_path, names, estimator=estimator,
                             gnss_outages=[parse_outage(s) for s in (gnss_outage or [])], config_path=config,
-                            against=against, quiet=json_out)
+                            against=against, quiet=json_out, stats_from_s=stats_from)
     if csv is not None:
         write_comparison_csv(results, csv)
     if json_out:

@@ -34,6 +34,9 @@ def command(
                                              metavar="OUT.rrd")] = None,
     json_out: Annotated[bool, typer.Option("--json", help="Print only the stats JSON on stdout.")] = False,
     quiet: Annotated[bool, typer.Option("--quiet", help="No progress bar.")] = False,
+    stats_from: Annotated[float | None, typer.Option("--stats-from", metavar="S", help="Error statistics "
+                                                     "from S s after the recording's start (outage figures: "
+                                                     "all of it); default replay.stats_from_s.")] = None,
 ) -> None:
     """Replay a recording through a KINS navigation mode; write the solution, errors and statistics."""
     import json
@@ -45,7 +48,7 @@ def command(
         mode=mode, estimator=estimator, smooth=smooth,
         gnss_outages=[parse_outage(s) for s in (gnss_outage or [])],
         outage_schedule=outage_schedule, seed=seed, gyro_cal=gyro_cal, config_path=config, against=against,
-        output_rate_hz=output_rate, rrd_path=rrd, quiet=quiet or json_out,
+        output_rate_hz=output_rate, rrd_path=rrd, quiet=quiet or json_out, stats_from_s=stats_from,
     )
     stats = run_replay(input_path, output, options)
     if json_out:

@@ -13,13 +13,16 @@ def command(
     json_out: Annotated[bool, typer.Option("--json", help="Print the stats JSON.")] = False,
     against: Annotated[str | None, typer.Option("--against", help="truth | reference (default: what the "
                                                 "replay used).")] = None,
+    stats_from: Annotated[float | None, typer.Option(
+        "--stats-from", metavar="S", help="Error statistics from S s after the recording's start "
+        "(default: what the replay used).")] = None,
 ) -> None:
     """Error statistics of a replay output against its reference (recomputed from the file)."""
     import json
 
     from kinsreplay.analysis.report import stats_from_file
 
-    stats = stats_from_file(path, against=against)
+    stats = stats_from_file(path, against=against, stats_from_s=stats_from)
     if json_out:
         typer.echo(json.dumps(stats))
         return

@@ -61,7 +61,13 @@ from kinsreplay.channels import (
 )
 from kinsreplay.errors import KinsError
 from kinsreplay.nav.interfaces import BlockResult, InitialState, NavigationMode
-from kinsreplay.replay.options import MODE_USES, ReplayOptions, check_channels, resolve_outages
+from kinsreplay.replay.options import (
+    MODE_USES,
+    ReplayOptions,
+    check_channels,
+    check_stats_from,
+    resolve_outages,
+)
 from kinsreplay.replay.outputs import NAV_SOLUTION_FORWARD, OutputSink, outage_mask
 from kinsreplay.replay.vertical_accel import VerticalAcceleration
 
@@ -266,6 +272,13 @@ def run_replay(input_path: str | Path, output_path: str | Path, options: ReplayO
         rec_start = min(i.start_s for i in inputs)            # the recording's start: its first message
         rec_end = topics[IMU].end_s
         outages, outage_notes = resolve_outages(options, rec_start, rec_end, rc["outage_margin_s"])
+        if options.stats_from_s is None:
+            stats_from = check_stats_from(rc["stats_from_s"], "replay.stats_from_s")
+        else:
+            stats_from = check_stats_from(options.stats_from_s)
+        if stats_from > 0 and stats_from >= rec_end - rec_start:
+            raise KinsError(f"--stats-from {stats_from:g}: the recording {input_path} lasts only "
+                            f"{rec_end - rec_start:.1f} s")
         ref_topic = resolve_reference(options.against, topics)
         aid_topics = [c for c in MODE_USES[options.mode] if c != IMU and c in topics]
 
@@ -299,7 +312,8 @@ def run_replay(input_path: str | Path, output_path: str | Path, options: ReplayO
         forward_tmp = output_path.with_name(f".{output_path.name}.forward-{os.getpid()}.mcap")
         try:
             with McapWriter(output_path, metadata={META_CONFIG: {"toml": dump_config(config)}}) as w:
-                sink = OutputSink(w, rc, outages, options.output_rate_hz, ref_topic is not None, rrd)
+                sink = OutputSink(w, rc, outages, options.output_rate_hz, ref_topic is not None, rrd,
+                                  stats_from_time_s=rec_start + stats_from)
                 evs = _EventStream(w, rrd, events)
                 with contextlib.ExitStack() as stack:
                     bar = stack.enter_context(_progress(options.quiet, rec_end - rec_start))
@@ -357,7 +371,7 @@ def run_replay(input_path: str | Path, output_path: str | Path, options: ReplayO
                 duration = (sink.last_t - sink.first_t) if sink.first_t is not None else 0.0
                 estimator = options.estimator if options.mode == "ins-gnss" else None
                 stats = build_stats(options.mode, estimator, duration, sink.stats, imu_stage.samples_in,
-                                    wall_s)
+                                    wall_s, stats_from)
                 w.add_metadata(META_RUN, {
                     "version": __version__,
                     "input": str(input_path),
@@ -371,6 +385,8 @@ def run_replay(input_path: str | Path, output_path: str | Path, options: ReplayO
                     "recovery": json.dumps([rc["recovery_window_s"], rc["recovery_factor"],
                                             rc["recovery_hold_s"]]),
                     "outages": json.dumps(outages),
+                    "recording_start_s": repr(float(rec_start)),
+                    "stats_from_s": repr(float(stats_from)),
                     "initialisation": initial.method,
                     "initial_state": json.dumps(_initial_json(initial)),
                     "mode_metadata": json.dumps(mode.metadata(), default=str),

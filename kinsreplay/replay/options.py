@@ -53,6 +53,7 @@ class ReplayOptions:
     output_rate_hz: float | None = None
     rrd_path: Path | None = None
     quiet: bool = False
+    stats_from_s: float | None = None  # statistics window start, s after the recording's start (None: config)
 
     def validate(self) -> None:
         """Raise KinsError for an invalid combination of options."""
@@ -69,6 +70,8 @@ class ReplayOptions:
             raise KinsError(f"--output-rate must be a positive number of Hz, got {self.output_rate_hz}")
         if self.outage_schedule is not None:
             parse_schedule(self.outage_schedule)
+        if self.stats_from_s is not None:
+            check_stats_from(self.stats_from_s)
 
     def as_metadata(self) -> dict[str, str]:
         """The options as MCAP metadata strings."""
@@ -84,7 +87,16 @@ class ReplayOptions:
             "against": self.against or "",
             "output_rate_hz": "" if self.output_rate_hz is None else f"{self.output_rate_hz:g}",
             "rrd": str(self.rrd_path) if self.rrd_path else "",
+            "stats_from_s": "" if self.stats_from_s is None else f"{self.stats_from_s:g}",
         }
+
+
+def check_stats_from(value: float, what: str = "--stats-from") -> float:
+    """The statistics window start (s after the recording's start), or KinsError if not >= 0."""
+    x = float(value)
+    if not (math.isfinite(x) and x >= 0.0):
+        raise KinsError(f"{what} must be a number of seconds >= 0 from the recording's start, got {value}")
+    return x
 
 
 def _number(text: str, what: str, spec: str) -> float:

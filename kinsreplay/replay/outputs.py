@@ -69,7 +69,8 @@ class OutputSink:
     """Writes one run's outputs; see the module docstring."""
 
     def __init__(self, writer: Any, replay_cfg: dict[str, Any], outages: list[tuple[float, float]],
-                 output_rate_hz: float | None, with_reference: bool, rrd: Any = None) -> None:
+                 output_rate_hz: float | None, with_reference: bool, rrd: Any = None,
+                 stats_from_time_s: float = -math.inf) -> None:
         from kinsreplay.analysis.errors import ErrorStream
         from kinsreplay.analysis.stats import StatsAccumulator
 
@@ -81,7 +82,7 @@ class OutputSink:
         self._loc_thin = Thinner(replay_cfg["location_rate_hz"])
         self.errors = ErrorStream(replay_cfg["reference_max_gap_s"]) if with_reference else None
         self.stats = StatsAccumulator(outages, replay_cfg["recovery_window_s"], replay_cfg["recovery_factor"],
-                                      replay_cfg["recovery_hold_s"])
+                                      replay_cfg["recovery_hold_s"], from_time_s=stats_from_time_s)
         self.counts = {"solution": 0, "solution_in": 0, "error": 0, "location": 0, "sensor_bias": 0,
                        "innovation": 0, "airdata": 0, "forward": 0}
         self.first_t: float | None = None
