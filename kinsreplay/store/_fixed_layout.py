@@ -5,7 +5,7 @@ a sequence of ``opcode u8 | length u64 | body``; a Message record body is
 ``channel_id u16 | sequence u32 | log_time u64 | publish_time u64 | data``, all little endian.
 The payload layout is the one of :class:`kinsreplay.store.schemas.FixedLayout`.
 
-Encoding is pure numpy (one packed structured array per chunk, filled column by column).
+Encoding fills a chunk buffer row by row with a numba kernel (header, tags, value bytes).
 Decoding scans the record framing with a numba kernel (any records, any channel mix, as
 other writers produce), then gathers the payloads of one channel into a contiguous array
 that is viewed through the packed payload dtype; a channel whose payloads do not have the
@@ -28,8 +28,24 @@ def log_times_ns(time_s: np.ndarray) -> np.ndarray:
     return np.rint(np.asarray(time_s, dtype=np.float64) * 1e9).astype(np.uint64)
 
 
+def message_header(layout: FixedLayout, channel_id: int) -> np.ndarray:
+    """The first 11 bytes of every Message record of a fixed-layout channel: opcode, record
+    length (u64), channel id (u16), little endian."""
+    head = np.zeros(11, dtype=np.uint8)
+    head[0] = OPCODE_MESSAGE
+    length = MESSAGE_HEADER_SIZE - 9 + layout.payload_size
+    head[1:9] = np.frombuffer(int(length).to_bytes(8, "little"), np.uint8)
+    head[9:11] = np.frombuffer(int(channel_id).to_bytes(2, "little"), np.uint8)
+    return head
+
+
 def encode_messages(
-    layout: FixedLayout, records: np.ndarray, log_time: np.ndarray, channel_id: int, sequence0: int
+    layout: FixedLayout,
+    records: np.ndarray,
+    log_time: np.ndarray,
+    channel_id: int,
+    sequence0: int,
+    out: np.ndarray | None = None,
 ) -> np.ndarray:
     """Message records (header + fixed-layout payload) of ``records``, as one flat uint8 array.
 
@@ -39,18 +55,22 @@ def encode_messages(
         log_time: uint64 ns, one per record (also used as publish time).
         channel_id: MCAP channel id.
         sequence0: sequence number of the first record (incremented per message, mod 2**32).
+        out: optional C-contiguous uint8 array ``(len(records), 31 + payload_size)`` to encode
+            into (a slice of a chunk buffer); allocated when None.
     """
     n = len(records)
     size = MESSAGE_HEADER_SIZE + layout.payload_size
-    out = np.empty((n, size), dtype=np.uint8)
+    if out is None:
+        out = np.empty((n, size), dtype=np.uint8)
     src = np.ascontiguousarray(records).view(np.uint8).reshape(n, layout.dtype.itemsize)
     _encode_fixed(
         out,
         src,
         np.ascontiguousarray(log_time, dtype=np.uint64),
-        channel_id,
+        message_header(layout, channel_id),
         sequence0 & 0xFFFFFFFF,
-        layout.template,
+        layout.tag_positions + MESSAGE_HEADER_SIZE,
+        layout.tag_values,
         layout.value_offsets + MESSAGE_HEADER_SIZE,
         layout.record_offsets,
         layout.value_widths,
@@ -59,41 +79,46 @@ def encode_messages(
 
 
 @numba.njit(cache=True)
-def _put_le(out: np.ndarray, r: int, pos: int, value: np.uint64, nbytes: int) -> None:
-    for b in range(nbytes):
-        out[r, pos + b] = np.uint8((value >> np.uint64(8 * b)) & np.uint64(0xFF))
-
-
-@numba.njit(cache=True)
 def _encode_fixed(
     out: np.ndarray,
     src: np.ndarray,
     log_time: np.ndarray,
-    channel_id: int,
+    head: np.ndarray,
     sequence0: int,
-    template: np.ndarray,
+    tag_pos: np.ndarray,
+    tag_val: np.ndarray,
     dst_off: np.ndarray,
     src_off: np.ndarray,
     width: np.ndarray,
 ) -> None:
-    """Fill ``out`` (n, 31 + payload) with MCAP message records: header, then the payload
-    template (tag bytes) with each field's value bytes copied from the record rows ``src``."""
-    n, size = out.shape
-    length = np.uint64(size - 9)
+    """Fill ``out`` (n, 31 + payload) with MCAP message records: the constant 11 header bytes
+    ``head``, sequence, log and publish time, the tag bytes, then each field's value bytes
+    copied from the record rows ``src`` (every byte written once)."""
+    n = src.shape[0]
     for r in range(n):
-        out[r, 0] = OPCODE_MESSAGE
-        _put_le(out, r, 1, length, 8)
-        _put_le(out, r, 9, np.uint64(channel_id), 2)
-        _put_le(out, r, 11, np.uint64((sequence0 + r) & 0xFFFFFFFF), 4)
-        _put_le(out, r, 15, log_time[r], 8)
-        _put_le(out, r, 23, log_time[r], 8)
-        for j in range(template.shape[0]):
-            out[r, MESSAGE_HEADER_SIZE + j] = template[j]
+        o = out[r]
+        for j in range(11):
+            o[j] = head[j]
+        s = np.uint32((sequence0 + r) & 0xFFFFFFFF)
+        for b in range(4):
+            o[11 + b] = np.uint8((s >> np.uint32(8 * b)) & np.uint32(0xFF))
+        t = log_time[r]
+        for b in range(8):
+            v = np.uint8((t >> np.uint64(8 * b)) & np.uint64(0xFF))
+            o[15 + b] = v
+            o[23 + b] = v
+        for j in range(tag_pos.shape[0]):
+            o[tag_pos[j]] = tag_val[j]
+        sr = src[r]
         for f in range(dst_off.shape[0]):
             d = dst_off[f]
             a = src_off[f]
-            for b in range(width[f]):
-                out[r, d + b] = src[r, a + b]
+            if width[f] == 8:
+                for b in range(8):
+                    o[d + b] = sr[a + b]
+            else:
+                for b in range(width[f]):
+                    o[d + b] = sr[a + b]
 
 
 @numba.njit(cache=True)

@@ -33,6 +33,7 @@ from kinsreplay.store._format import (
     OP_CHUNK_INDEX,
     OP_DATA_END,
     OP_FOOTER,
+    OP_HEADER,
     OP_MESSAGE,
     OP_MESSAGE_INDEX,
     OP_METADATA,
@@ -134,6 +135,9 @@ class McapReader:
         self._counts: dict[int, int] | None = None
         self._info: dict[str, ChannelInfo] | None = None
         self._bad_chunks: set[int] = set()
+        #: chunks hold Message records only (a file of our writer, which puts schema and
+        #: channel records in the data section, never inside chunks)
+        self._plain_chunks = self._header_library().startswith("kins-replay ")
         problem = self._read_summary()
         if problem is None:
             if self.recover:
@@ -148,6 +152,22 @@ class McapReader:
             self.damage.append(problem)
             self._scan(strict=False)
         self._verify_chunks()
+
+    def _header_library(self) -> str:
+        """The Header record's ``library`` string ("" when unreadable)."""
+        self._f.seek(8)
+        head = self._f.read(9)
+        if len(head) < 9 or head[0] != OP_HEADER:
+            return ""
+        (length,) = struct.unpack_from("<Q", head, 1)
+        if length > 1 << 16 or 8 + 9 + length > self._size:
+            return ""
+        try:
+            body = FieldReader(self._f.read(length))
+            body.s()
+            return body.s()
+        except (ValueError, UnicodeDecodeError):
+            return ""
 
     def _read_summary(self) -> str | None:
         """Load schemas, channels, chunk index, statistics and metadata index from the summary.
@@ -383,6 +403,68 @@ class McapReader:
         if cm.status:
             raise ValueError(f"bad record framing at byte {cm.status - 1} of the chunk")
         return cm
+
+    def _chunk_order(self, cids: set[int]) -> list[int]:
+        """Indices of the (intact) chunks that may hold any channel of ``cids``, in time order."""
+        out = [
+            i
+            for i, c in enumerate(self._chunks)
+            if i not in self._bad_chunks and (c.channels is None or c.channels & cids)
+        ]
+        out.sort(key=lambda i: (self._chunks[i].start, self._chunks[i].offset))
+        return out
+
+    def _raw_chunk_record(self, c: _Chunk) -> tuple[bytes, int, int, str, int, int] | None:
+        """The whole Chunk record of ``c`` as it is in the file, with its message start/end
+        time (ns), compression, compressed and uncompressed size; None if it is not a
+        well-formed chunk record (the caller then decodes it, which reports the damage)."""
+        if c.raw:
+            return None
+        self._f.seek(c.offset)
+        rec = self._f.read(c.length)
+        if len(rec) != c.length or len(rec) < 9 + 8 * 3 + 4 + 4 + 8 or rec[0] != OP_CHUNK:
+            return None
+        try:
+            b = FieldReader(rec, 1)
+            if 9 + b.u("Q") != len(rec):
+                return None
+            start, end, usize, _crc = b.u("Q"), b.u("Q"), b.u("Q"), b.u("I")
+            compression = b.s()
+            csize = b.u("Q")
+        except (ValueError, UnicodeDecodeError):
+            return None
+        if b.pos + csize != len(rec) or start > end:
+            return None
+        return rec, start, end, compression, csize, usize
+
+    def _message_index_records(self, c: _Chunk) -> tuple[bytes, dict[int, int], dict[int, int]] | None:
+        """The Message Index records after chunk ``c`` as they are in the file, each channel's
+        record offset within them and its message count; None when absent or inconsistent
+        with the chunk index."""
+        if not c.mi_offsets or c.channels is None:
+            return None
+        start = min(c.mi_offsets.values())
+        self._f.seek(start)
+        data = self._f.read(c.mi_length)
+        if len(data) != c.mi_length:
+            return None
+        rel: dict[int, int] = {}
+        counts: dict[int, int] = {}
+        pos = 0
+        while pos < len(data):
+            if pos + 15 > len(data):
+                return None
+            op, length, cid, nbytes = struct.unpack_from("<BQHI", data, pos)
+            if op != OP_MESSAGE_INDEX or length != 6 + nbytes or pos + 9 + length > len(data) or nbytes % 16:
+                return None
+            if c.mi_offsets.get(cid) != start + pos or cid in rel:
+                return None
+            rel[cid] = pos
+            counts[cid] = nbytes // 16
+            pos += 9 + length
+        if set(rel) != set(c.channels):
+            return None
+        return data, rel, counts
 
     def _chunks_of(self, cid: int, start_ns: int = 0, end_ns: int | None = None) -> list[int]:
         out = [

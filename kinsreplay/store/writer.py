@@ -5,8 +5,22 @@ Each channel buffers its messages and emits a chunk of its own when the buffer r
 ``chunk_size`` uncompressed bytes (so memory stays bounded however long the recording);
 chunks of different channels overlap in time, which MCAP readers resolve through the chunk
 index.  Fixed-layout channels (``kinsreplay.channels.record_dtype`` not None) are encoded in
-bulk by :mod:`kinsreplay.store._fixed_layout`; other schemas are serialized by the protobuf
-library.  Schemas are FileDescriptorSets (schema encoding ``protobuf``), message encoding
+bulk by :mod:`kinsreplay.store._fixed_layout`, straight into a reused per-channel chunk
+buffer; other schemas are serialized by the protobuf library.
+
+Integrity: by default each zstd (or lz4) chunk carries its compressor's frame checksum
+(XXH64 / XXH32 of the uncompressed records, checked by every decompressor), and the chunk's
+``uncompressed_crc`` and the data-end ``data_section_crc`` are 0, which the MCAP spec defines
+as "not computed" (saves a CRC-32 pass over every byte written, ~0.1 s per 300 MB).
+``crc=True`` computes both CRCs as well; uncompressed chunks always get their CRC.  The
+summary CRC is always written.
+
+:meth:`McapWriter.copy_channels` copies the source's compressed chunk records byte for byte
+(no decompression, no re-encoding) when a chunk holds only channels being copied, under the
+channel ids the source used (see :meth:`McapWriter.reserve_channels`), and rebuilds nothing
+but the chunk index; other chunks are decoded and re-encoded.
+
+Schemas are FileDescriptorSets (schema encoding ``protobuf``), message encoding
 ``protobuf``, so Foxglove, Rerun and the ``mcap`` library's protobuf decoder read the files.
 
 The file is written under a temporary name (:func:`kinsreplay.fileio.atomic_output`) and
@@ -49,7 +63,13 @@ from kinsreplay.store._format import (
     string_map,
 )
 from kinsreplay.store._records import check_times, coerce_records
-from kinsreplay.store.schemas import FixedLayout, file_descriptor_set, fixed_layout, message_to_dict
+from kinsreplay.store.schemas import (
+    MESSAGE_HEADER_SIZE,
+    FixedLayout,
+    file_descriptor_set,
+    fixed_layout,
+    message_to_dict,
+)
 
 #: default chunk size, uncompressed bytes
 DEFAULT_CHUNK_SIZE = 4 * 1024 * 1024
@@ -64,12 +84,16 @@ class _Channel:
     layout: FixedLayout | None
     sequence: int = 0
     count: int = 0
-    # pending fixed-layout records and their log times
-    pending: list[tuple[np.ndarray, np.ndarray]] = field(default_factory=list)
-    pending_n: int = 0
+    # fixed-layout chunk buffer: encoded message records (rows) and their log times
+    buf: np.ndarray | None = None
+    times: np.ndarray | None = None
+    offsets: np.ndarray | None = None
+    n_buf: int = 0
     # pending raw messages (log_time ns, payload)
     raw: list[tuple[int, bytes]] = field(default_factory=list)
     raw_bytes: int = 0
+    # declared by reserve_channels / created by copy_channels, not yet written to otherwise
+    copy_target: bool = False
 
 
 @dataclass
@@ -99,7 +123,9 @@ class McapWriter:
         metadata: metadata records (name -> {key: value}) written at the start.
         chunk_size: target uncompressed chunk size, bytes.
         compression: ``"zstd"`` (default), ``"lz4"`` or ``""`` (none).
-        level: zstd compression level.
+        level: zstd compression level (negative levels are zstd's fast modes).
+        crc: also compute the chunk CRC-32s and the data-section CRC-32 (default False: the
+            compressor's frame checksum protects each chunk; see the module docstring).
     """
 
     def __init__(
@@ -110,6 +136,7 @@ class McapWriter:
         chunk_size: int = DEFAULT_CHUNK_SIZE,
         compression: str = "zstd",
         level: int = 1,
+        crc: bool = False,
     ) -> None:
         if compression not in ("zstd", "lz4", ""):
             raise ValueError(f"unsupported compression {compression!r}")
@@ -117,6 +144,8 @@ class McapWriter:
         self._chunk_size = max(1024, int(chunk_size))
         self._compression = compression
         self._level = level
+        self._crc_on = bool(crc)
+        self._crc_running = self._crc_on  # accumulate self._crc over written bytes
         self._initial_metadata = dict(metadata or {})
         self._f: BinaryIO | None = None
         self._ctx: Any = None
@@ -125,6 +154,7 @@ class McapWriter:
         self._schemas: dict[tuple[str, str, bytes], int] = {}
         self._schema_records: list[bytes] = []
         self._channels: dict[str, _Channel] = {}
+        self._channel_ids: set[int] = set()
         self._channel_records: list[bytes] = []
         self._chunks: list[_ChunkIndex] = []
         self._metadata_index: list[tuple[int, int, str]] = []
@@ -134,7 +164,7 @@ class McapWriter:
         if compression == "zstd":
             import zstandard
 
-            self._zstd = zstandard.ZstdCompressor(level=level)
+            self._zstd = zstandard.ZstdCompressor(level=level, write_checksum=True)
 
     # context manager -------------------------------------------------------------------
     def __enter__(self) -> McapWriter:
@@ -184,7 +214,8 @@ class McapWriter:
             self.open()  # used without a with-block: open on first write, close() finishes
             assert self._f is not None
         self._f.write(data)
-        self._crc = zlib.crc32(data, self._crc)
+        if self._crc_running:
+            self._crc = zlib.crc32(data, self._crc)
         self._pos += len(data)
 
     def _schema_id(self, name: str, encoding: str, data: bytes) -> int:
@@ -206,6 +237,7 @@ class McapWriter:
         *,
         schema_data: tuple[str, bytes] | None = None,
         message_encoding: str = "protobuf",
+        channel_id: int | None = None,
     ) -> _Channel:
         if not isinstance(topic, str) or not topic:
             raise KinsError(f"invalid topic {topic!r}")
@@ -218,6 +250,7 @@ class McapWriter:
         if ch is not None:
             if ch.schema_name != name:
                 raise KinsError(f"{topic}: channel already written with schema {ch.schema_name}, not {name}")
+            ch.copy_target = False
             return ch
         if schema_data is None:
             try:
@@ -228,7 +261,10 @@ class McapWriter:
         else:
             encoding, data = schema_data
         sid = self._schema_id(name, encoding, data)
-        cid = len(self._channels) + 1
+        if channel_id is None or channel_id in self._channel_ids or not 0 < channel_id <= 0xFFFF:
+            channel_id = next(i for i in range(1, 0x10000) if i not in self._channel_ids)
+        cid = channel_id
+        self._channel_ids.add(cid)
         rec = record(
             OP_CHANNEL,
             struct.pack("<HH", cid, sid) + string(topic) + string(message_encoding) + string_map({}),
@@ -322,50 +358,157 @@ class McapWriter:
         self._metadata_index.append((self._pos, len(rec), name))
         self._write(rec)
 
-    def copy_channels(self, reader: Any, topics: Iterable[str]) -> None:
-        """Copy whole channels from an open :class:`~kinsreplay.store.McapReader`, chunk by
-        chunk (bounded memory), keeping their schemas, log times and message bytes."""
+    def reserve_channels(self, reader: Any, topics: Iterable[str]) -> None:
+        """Declare channels that :meth:`copy_channels` will copy later from ``reader``, under
+        the channel ids the source file uses, so that their chunks can be copied byte for byte
+        even when other channels are written first.  Call it before writing other channels
+        (ids already taken fall back to new ids, and those chunks to decoding)."""
         for topic in topics:
             if topic in self._channels:
+                raise KinsError(
+                    f"{self.path}: channel {topic} is already written; cannot reserve it for a copy"
+                )
+            self._copy_target(reader, topic)
+
+    def _copy_target(self, reader: Any, topic: str) -> _Channel:
+        src = reader._channel_for(topic)
+        schema = reader._schema_of(src)
+        ch = self._channel(
+            topic,
+            schema.name,
+            schema_data=(schema.encoding, schema.data),
+            message_encoding=src.message_encoding,
+            channel_id=src.id,
+        )
+        ch.copy_target = True
+        return ch
+
+    def copy_channels(self, reader: Any, topics: Iterable[str]) -> None:
+        """Copy whole channels from an open :class:`~kinsreplay.store.McapReader`, chunk by
+        chunk (bounded memory), keeping their schemas, log times and message bytes.
+
+        A source chunk that holds only channels being copied, each under the same channel id
+        here (the source's ids are kept when free; :meth:`reserve_channels` keeps them free),
+        and no schema or channel records, is copied as it is in the file: compressed bytes,
+        message index records; nothing decompressed.  Other chunks are decoded and their
+        messages re-encoded.  Damaged chunks that the reader skips when recovering are left out.
+        """
+        plan: dict[int, _Channel] = {}
+        for topic in topics:
+            ch = self._channels.get(topic)
+            if ch is None:
+                ch = self._copy_target(reader, topic)
+            elif not ch.copy_target:
                 raise KinsError(f"{self.path}: channel {topic} is already written; cannot copy it again")
-            src = reader._channel_for(topic)
-            schema = reader._schema_of(src)
-            ch = self._channel(
-                topic,
-                schema.name,
-                schema_data=(schema.encoding, schema.data),
-                message_encoding=src.message_encoding,
-            )
-            for log_time, records, payloads in reader._iter_channel(src.id):
+            plan[reader._channel_for(topic).id] = ch
+        for ch in plan.values():
+            ch.copy_target = False
+        same_ids = frozenset(cid for cid, ch in plan.items() if ch.id == cid)
+        for i in reader._chunk_order(set(plan)):
+            c = reader._chunks[i]
+            verbatim = not c.raw and same_ids
+            if verbatim and reader._plain_chunks and c.channels is not None and c.channels <= same_ids:
+                if self._copy_chunk(reader, c, plan, None):
+                    continue
+            cm = reader._load(i)
+            if cm is None:
+                continue
+            chans = {int(x) for x in np.unique(cm.chans)}
+            if not chans:
+                continue
+            plain = not cm.definitions and chans <= same_ids
+            if verbatim and plain and self._copy_chunk(reader, c, plan, cm):
+                continue
+            for cid in sorted(chans & set(plan)):
+                ch = plan[cid]
+                log_time, records, payloads = reader._decode(cm, cid)
                 if records is not None and ch.layout is not None and records.dtype == ch.layout.dtype:
                     self._append_fixed(ch, records, log_time)
                 else:
                     self._append_raw(ch, log_time.tolist(), payloads)
 
+    def _copy_chunk(self, reader: Any, c: Any, plan: dict[int, _Channel], cm: Any) -> bool:
+        """Write source chunk ``c`` as it is, with its message index records (from the file,
+        or built from the decoded chunk ``cm``); False when its records look wrong (the
+        caller then decodes it)."""
+        raw = reader._raw_chunk_record(c)
+        if raw is None:
+            return False
+        rec, start, end, compression, csize, usize = raw
+        if cm is None:
+            mi = reader._message_index_records(c)
+            if mi is None:
+                return False
+            mi_bytes, mi_rel, counts = mi
+        else:
+            index = {}
+            for cid in sorted({int(x) for x in np.unique(cm.chans)}):
+                idx = cm.select(cid)
+                index[cid] = (cm.times[idx], (cm.starts[idx] - MESSAGE_HEADER_SIZE).astype(np.uint64))
+            mi_bytes, mi_rel = _message_index_bytes(index)
+            counts = {cid: len(t) for cid, (t, _) in index.items()}
+        chunk_offset = self._pos
+        self._write(rec)
+        mi_start = self._pos
+        self._write(mi_bytes)
+        for cid, n in counts.items():
+            plan[cid].count += n
+            plan[cid].sequence += n
+        self._add_chunk_index(
+            _ChunkIndex(
+                start=start,
+                end=end,
+                offset=chunk_offset,
+                length=len(rec),
+                mi_offsets={cid: mi_start + rel for cid, rel in mi_rel.items()},
+                mi_length=len(mi_bytes),
+                compression=compression,
+                compressed_size=csize,
+                uncompressed_size=usize,
+            )
+        )
+        return True
+
     # chunking ------------------------------------------------------------------------------
     def _append_fixed(self, ch: _Channel, recs: np.ndarray, log_time: np.ndarray) -> None:
-        assert ch.layout is not None
-        per_chunk = max(1, self._chunk_size // (ch.layout.payload_size + 31))
-        ch.pending.append((recs, log_time))
-        ch.pending_n += len(recs)
-        if ch.pending_n >= per_chunk:
-            allr = np.concatenate([p[0] for p in ch.pending]) if len(ch.pending) > 1 else ch.pending[0][0]
-            allt = np.concatenate([p[1] for p in ch.pending]) if len(ch.pending) > 1 else ch.pending[0][1]
-            n_full = (len(allr) // per_chunk) * per_chunk
-            for s in range(0, n_full, per_chunk):
-                self._flush_fixed(ch, allr[s : s + per_chunk], allt[s : s + per_chunk])
-            rest = len(allr) - n_full
-            ch.pending = [(allr[n_full:].copy(), allt[n_full:].copy())] if rest else []
-            ch.pending_n = rest
+        """Encode ``recs`` straight into the channel's chunk buffer; a full buffer is a chunk."""
+        layout = ch.layout
+        assert layout is not None
+        if ch.buf is None:
+            size = MESSAGE_HEADER_SIZE + layout.payload_size
+            per_chunk = max(1, self._chunk_size // size)
+            ch.buf = np.empty((per_chunk, size), dtype=np.uint8)
+            ch.times = np.empty(per_chunk, dtype=np.uint64)
+            ch.offsets = np.arange(per_chunk, dtype=np.uint64) * np.uint64(size)
+        assert ch.times is not None
+        cap = len(ch.buf)
+        n = len(recs)
+        pos = 0
+        while pos < n:
+            k = min(n - pos, cap - ch.n_buf)
+            encode_messages(
+                layout,
+                recs[pos : pos + k],
+                log_time[pos : pos + k],
+                ch.id,
+                ch.sequence,
+                out=ch.buf[ch.n_buf : ch.n_buf + k],
+            )
+            ch.times[ch.n_buf : ch.n_buf + k] = log_time[pos : pos + k]
+            ch.sequence += k
+            ch.n_buf += k
+            pos += k
+            if ch.n_buf == cap:
+                self._flush_fixed(ch)
 
-    def _flush_fixed(self, ch: _Channel, recs: np.ndarray, log_time: np.ndarray) -> None:
-        assert ch.layout is not None
-        data = encode_messages(ch.layout, recs, log_time, ch.id, ch.sequence)
-        size = ch.layout.payload_size + 31
-        offsets = np.arange(len(recs), dtype=np.uint64) * np.uint64(size)
-        ch.sequence += len(recs)
-        ch.count += len(recs)
-        self._write_chunk(data, {ch.id: (log_time, offsets)})
+    def _flush_fixed(self, ch: _Channel) -> None:
+        n = ch.n_buf
+        if not n:
+            return
+        assert ch.buf is not None and ch.times is not None and ch.offsets is not None
+        ch.count += n
+        ch.n_buf = 0
+        self._write_chunk(ch.buf[:n].reshape(-1), {ch.id: (ch.times[:n], ch.offsets[:n])})
 
     def _append_raw(self, ch: _Channel, log_times: list[int], payloads: list[bytes]) -> None:
         for t, p in zip(log_times, payloads, strict=True):
@@ -401,11 +544,11 @@ class McapWriter:
         if self._compression == "lz4":
             import lz4.frame
 
-            return lz4.frame.compress(data.tobytes())
+            return lz4.frame.compress(data, content_checksum=True)
         return memoryview(data)
 
     def _write_chunk(self, data: np.ndarray, index: dict[int, tuple[np.ndarray, np.ndarray]]) -> None:
-        crc = zlib.crc32(data)
+        crc = zlib.crc32(data) if self._crc_on or not self._compression else 0
         comp = self._compress(data)
         start = min(int(t.min()) for t, _ in index.values())
         end = max(int(t.max()) for t, _ in index.values())
@@ -415,36 +558,30 @@ class McapWriter:
             + struct.pack("<Q", len(comp))
         )
         chunk_offset = self._pos
-        self._write(struct.pack("<BQ", OP_CHUNK, len(head) + len(comp)))
-        self._write(head)
+        self._write(struct.pack("<BQ", OP_CHUNK, len(head) + len(comp)) + head)
         self._write(comp)
         chunk_length = self._pos - chunk_offset
-        mi_offsets: dict[int, int] = {}
+        mi_bytes, mi_rel = _message_index_bytes(index)
         mi_start = self._pos
-        for cid, (times, offsets) in index.items():
-            order = np.argsort(times, kind="stable")
-            pairs = np.empty((len(times), 2), dtype="<u8")
-            pairs[:, 0] = times[order]
-            pairs[:, 1] = offsets[order]
-            body = pairs.tobytes()
-            mi_offsets[cid] = self._pos
-            self._write(struct.pack("<BQHI", OP_MESSAGE_INDEX, 6 + len(body), cid, len(body)))
-            self._write(body)
-        self._chunks.append(
+        self._write(mi_bytes)
+        self._add_chunk_index(
             _ChunkIndex(
                 start=start,
                 end=end,
                 offset=chunk_offset,
                 length=chunk_length,
-                mi_offsets=mi_offsets,
-                mi_length=self._pos - mi_start,
+                mi_offsets={cid: mi_start + rel for cid, rel in mi_rel.items()},
+                mi_length=len(mi_bytes),
                 compression=self._compression,
                 compressed_size=len(comp),
                 uncompressed_size=len(data),
             )
         )
-        self._start = start if self._start is None else min(self._start, start)
-        self._end = end if self._end is None else max(self._end, end)
+
+    def _add_chunk_index(self, c: _ChunkIndex) -> None:
+        self._chunks.append(c)
+        self._start = c.start if self._start is None else min(self._start, c.start)
+        self._end = c.end if self._end is None else max(self._end, c.end)
 
     # finishing -----------------------------------------------------------------------------
     def close(self) -> None:
@@ -453,13 +590,10 @@ class McapWriter:
             return
         try:
             for ch in self._channels.values():
-                if ch.pending:
-                    allr = np.concatenate([p[0] for p in ch.pending])
-                    allt = np.concatenate([p[1] for p in ch.pending])
-                    ch.pending, ch.pending_n = [], 0
-                    self._flush_fixed(ch, allr, allt)
+                self._flush_fixed(ch)
                 self._flush_raw(ch)
-            self._write(record(OP_DATA_END, struct.pack("<I", self._crc)))
+                ch.buf = ch.times = ch.offsets = None
+            self._write(record(OP_DATA_END, struct.pack("<I", self._crc if self._crc_on else 0)))
             self._write_summary()
             assert self._f is not None
             self._f.close()
@@ -471,7 +605,8 @@ class McapWriter:
 
     def _write_summary(self) -> None:
         summary_start = self._pos
-        self._crc = 0  # from here on: the summary CRC
+        self._crc = 0  # from here on: the summary CRC (always computed)
+        self._crc_running = True
         groups: list[tuple[int, int, int]] = []
 
         def group(opcode: int, records: list[bytes]) -> None:
@@ -528,3 +663,26 @@ class McapWriter:
         summary_crc = zlib.crc32(footer_head, self._crc)
         self._write(footer_head + struct.pack("<I", summary_crc))
         self._write(MAGIC)
+
+
+def _message_index_bytes(index: dict[int, tuple[np.ndarray, np.ndarray]]) -> tuple[bytes, dict[int, int]]:
+    """Message Index records (one per channel: (log time, offset) pairs in log-time order) of
+    one chunk, and each record's offset within the returned bytes."""
+    parts = []
+    rel: dict[int, int] = {}
+    pos = 0
+    for cid, (times, offsets) in index.items():
+        pairs = np.empty((len(times), 2), dtype="<u8")
+        if len(times) > 1 and np.any(times[1:] < times[:-1]):
+            order = np.argsort(times, kind="stable")
+            pairs[:, 0] = times[order]
+            pairs[:, 1] = offsets[order]
+        else:
+            pairs[:, 0] = times
+            pairs[:, 1] = offsets
+        body = pairs.tobytes()
+        rec = struct.pack("<BQHI", OP_MESSAGE_INDEX, 6 + len(body), cid, len(body)) + body
+        rel[cid] = pos
+        parts.append(rec)
+        pos += len(rec)
+    return b"".join(parts), rel
