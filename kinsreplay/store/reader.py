@@ -522,6 +522,17 @@ class McapReader:
             return log_time, self._records(cm, idx, ch, layout), None
         return log_time, None, [cm.payload(int(i)) for i in idx]
 
+    def _copy_messages(self, cm: ChunkMessages, cid: int) -> tuple[np.ndarray, Any, list[bytes] | None]:
+        """Like :meth:`_decode`, for copying: records only when every message has our fixed
+        layout (so re-encoding gives the same bytes), else the raw payloads."""
+        idx, log_time = self._select(cm, cid)
+        layout = self._fixed_of(self.channels[cid])
+        if layout is not None:
+            recs = cm.decode_fixed(layout, idx)
+            if recs is not None:
+                return log_time, recs, None
+        return log_time, None, [cm.payload(int(i)) for i in idx]
+
     def _decode_protobuf(
         self, cm: ChunkMessages, idx: np.ndarray, ch: _ChannelRec, layout: Any
     ) -> np.ndarray:

@@ -391,7 +391,8 @@ class McapWriter:
         here (the source's ids are kept when free; :meth:`reserve_channels` keeps them free),
         and no schema or channel records, is copied as it is in the file: compressed bytes,
         message index records; nothing decompressed.  Other chunks are decoded and their
-        messages re-encoded.  Damaged chunks that the reader skips when recovering are left out.
+        messages written again with the same bytes (fixed-layout messages re-encoded, any
+        other payload as it was).  Damaged chunks that the reader skips when recovering are left out.
         """
         plan: dict[int, _Channel] = {}
         for topic in topics:
@@ -421,7 +422,7 @@ class McapWriter:
                 continue
             for cid in sorted(chans & set(plan)):
                 ch = plan[cid]
-                log_time, records, payloads = reader._decode(cm, cid)
+                log_time, records, payloads = reader._copy_messages(cm, cid)
                 if records is not None and ch.layout is not None and records.dtype == ch.layout.dtype:
                     self._append_fixed(ch, records, log_time)
                 else:
