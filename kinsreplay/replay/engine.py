@@ -177,11 +177,45 @@ class _ImuStage:
         return self.checker.report.as_dict()
 
 
+#: mode events that come in floods (one per gated measurement): summarised per block and source
+REJECTION_KIND = "measurement_rejected"
+
+
+def summarise_rejections(events: list[tuple[float, str, str]]
+                         ) -> tuple[list[tuple[float, str, str]], dict[str, int]]:
+    """One block's mode events with the ``measurement_rejected`` ones folded into one event per
+    source (the text before ``:`` in the detail), at the first rejection's time:
+    ``"<source>: N rejected in T0..T1 s (NIS lo..hi)"``; the rejections per source are returned
+    for the counts. Other events (mode switches, outages, alignment) pass unchanged."""
+    keep: list[tuple[float, str, str]] = []
+    groups: dict[str, list[tuple[float, float]]] = {}
+    for t, kind, detail in events:
+        if kind != REJECTION_KIND:
+            keep.append((t, kind, detail))
+            continue
+        source, _, rest = detail.partition(":")
+        nis = math.nan
+        if "NIS " in rest:
+            with contextlib.suppress(ValueError):
+                nis = float(rest.split("NIS ", 1)[1].split()[0])
+        groups.setdefault(source.strip() or "measurement", []).append((float(t), nis))
+    counts: dict[str, int] = {}
+    for source, items in groups.items():
+        counts[source] = len(items)
+        ts = [t for t, _ in items]
+        nis = [x for _, x in items if math.isfinite(x)]
+        nis_text = f" (NIS {min(nis):.1f}..{max(nis):.1f})" if nis else ""
+        keep.append((min(ts), REJECTION_KIND,
+                     f"{source}: {len(items)} rejected in {min(ts):.3f}..{max(ts):.3f} s{nis_text}"))
+    return keep, counts
+
+
 class _EventStream:
     """``/replay/events`` written block by block in time order (memory does not grow with them).
 
     The engine's own events (alignment, outage start/end, notes) are known up front and held
-    until the blocks pass their time; the mode's events come with each block.
+    until the blocks pass their time; the mode's events come with each block, the measurement
+    rejections among them summarised (:func:`summarise_rejections`) and counted per source.
     """
 
     def __init__(self, writer: Any, rrd: Any, engine_events: list[tuple[float, str, str]]) -> None:
@@ -190,6 +224,7 @@ class _EventStream:
         self._pending = sorted(engine_events, key=lambda e: e[0])
         self.count = 0
         self.kinds: dict[str, int] = {}
+        self.rejections: dict[str, int] = {}
 
     def add(self, events: list[tuple[float, str, str]]) -> None:
         """Engine events found later (they are written with the next block)."""
@@ -200,8 +235,10 @@ class _EventStream:
         k = 0
         while k < len(self._pending) and self._pending[k][0] < upto_s:
             k += 1
-        batch = sorted(self._pending[:k] + [(float(t), str(a), str(b)) for t, a, b in events],
-                       key=lambda e: e[0])
+        mode_events, rejected = summarise_rejections([(float(t), str(a), str(b)) for t, a, b in events])
+        for source, n in rejected.items():
+            self.rejections[source] = self.rejections.get(source, 0) + n
+        batch = sorted(self._pending[:k] + mode_events, key=lambda e: e[0])
         self._pending = self._pending[k:]
         if not batch:
             return
@@ -363,6 +400,7 @@ def run_replay(input_path: str | Path, output_path: str | Path, options: ReplayO
                     **{f"written_{k}": v for k, v in sink.counts.items()},
                     "events": evs.count,
                     **{f"events_{k}": v for k, v in sorted(evs.kinds.items())},
+                    **{f"rejected_{k.replace(' ', '_')}": v for k, v in sorted(evs.rejections.items())},
                 }
                 if rrd is not None:
                     rrd.close()
