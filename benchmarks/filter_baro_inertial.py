@@ -8,8 +8,10 @@ aloft, angle of attack 4 deg per g, sideslip 2 deg per g, pressure transducer no
 bias 5 Pa); both modes start from B's stationary alignment on the runway and get the same
 ``/imu``, ``/air`` and ``/mag``; errors against ``/truth`` while airborne (TAS above
 ``baro_inertial.min_tas_mps``, |pitch| < 60 deg).  Runs: the relay-corrected autonomous mode,
-the paper-faithful baro-inertial filter (TAS along body x), and the same with the optional
-angle-of-attack model set to the simulated aircraft's lift curve (``simulation.flight.aoa_*``).
+the paper-faithful baro-inertial filter (TAS along body x), the same with the optional
+angle-of-attack model set to the simulated aircraft's lift curve (``simulation.flight.aoa_*``),
+and the "best" variants with the optional wind states (``baro_inertial.estimate_wind``; the
+final wind estimate is printed against the simulated wind aloft).
 Printed: mean (signed, the paper's "mathematical expectation")
 and STD of roll and pitch errors for each mode and their ratios (the paper reports 2.3-6.3x
 smaller means and 2.5-6.5x smaller STDs; the target here is >= 3x on every channel), and the
@@ -68,12 +70,25 @@ def main() -> None:
     aoa_cfg["baro_inertial"].update({"aoa_per_g_deg": fl["aoa_per_g_deg"],
                                      "aoa_zero_lift_deg": fl["aoa_zero_lift_deg"],
                                      "aoa_ref_speed_mps": fl["aoa_ref_speed_mps"]})
+    wind_cfg = copy.deepcopy(config)
+    wind_cfg["baro_inertial"]["estimate_wind"] = True
+    wind_aoa_cfg = copy.deepcopy(aoa_cfg)
+    wind_aoa_cfg["baro_inertial"]["estimate_wind"] = True
+    frm = np.radians(fl["wind_from_deg"])
+    print(f"simulated wind aloft: N {-fl['wind_speed_mps'] * np.cos(frm):+.2f}, "
+          f"E {-fl['wind_speed_mps'] * np.sin(frm):+.2f} m/s (turbulence {fl['turbulence_mps']} m/s)")
     results = {}
     for name, mode in (("autonomous", AutonomousMode(config, init, date=rec.start_utc)),
                        ("baro-inertial", BaroInertialMode(config, init)),
-                       ("baro+aoa", BaroInertialMode(aoa_cfg, init))):
+                       ("baro+aoa", BaroInertialMode(aoa_cfg, init)),
+                       ("baro+wind", BaroInertialMode(wind_cfg, init)),
+                       ("baro+wind+aoa", BaroInertialMode(wind_aoa_cfg, init))):
         sol = _run_with_mag(mode, rec, init.time_s)
         results[name] = (sol, fc.errors(sol, truth))
+        md = mode.metadata()
+        if "wind_final_mps" in md:
+            print(f"  {name}: final wind estimate N, E {md['wind_final_mps']} "
+                  f"+- {md['wind_final_std_mps']} m/s")
     # airborne: true speed above the air-velocity threshold
     e_b = results["baro-inertial"][1]
     pitch_true = np.interp(e_b.t, truth["time_s"], truth["pitch_rad"])
@@ -89,7 +104,7 @@ def main() -> None:
               f"pitch mean {s['pitch'][0]:+.3f} STD {s['pitch'][1]:.3f} deg; "
               f"height error RMS {np.sqrt(np.mean(e.down[air] ** 2)):.1f} m")
     a = stats["autonomous"]
-    for other in ("baro-inertial", "baro+aoa"):
+    for other in ("baro-inertial", "baro+aoa", "baro+wind", "baro+wind+aoa"):
         b = stats[other]
         for ax in ("roll", "pitch"):
             r_mean = abs(a[ax][0]) / max(abs(b[ax][0]), 1e-9)

@@ -9,12 +9,14 @@ sensor errors of sensors.toml, errors against /truth).  Figures printed:
   while moving (true speed > 1 m/s), after the first 300 s (targets p95 <= 0.6 m, roll/pitch
   STD <= 0.011 deg, heading STD <= 0.08 deg); the same with ``--smooth`` (target p95 <= 0.4 m);
 * average NEES of (north, east, down, roll, pitch, heading) from the filter's own 1-sigma
-  fields (diagonal approximation), sampled every 10 s, against its 95 % chi-square bounds; a
-  third run inflates the process noise (gyro 25 deg/h instability, 0.5 deg/sqrt(h) ARW, accel
-  0.15 mg, 0.1 m/s/sqrt(h), position PSD 0.03 m^2/s) to show what consistency costs;
+  fields (diagonal approximation), sampled every 10 s, against its 95 % chi-square bounds (the
+  bounds assume independent samples; the GNSS error is correlated over 100 s, so a single run
+  scatters more than they say); runs: the defaults (vehicle "auto" = ground here: NHC on), the
+  same as an "air" vehicle (no NHC), and the previous defaults (no GNSS error states, no
+  position noise, no mounting term) for comparison;
 * one 60 s GNSS outage while moving: max horizontal error and max roll/pitch/heading error in
   the outage, position and attitude recovery times (DESIGN.md definition) for paper, full,
-  full + non-holonomic constraint, full + smoother (targets <= 3 m forward, <= 1 m smoothed,
+  full as an "air" vehicle (no NHC), full + smoother (targets <= 3 m forward, <= 1 m smoothed,
   position recovery <= 1 s, attitude <= 10 s);
 * the filter's own throughput (IMU samples per second of wall time inside the mode).
 """
@@ -94,18 +96,16 @@ def main() -> None:
     t_eval = init.time_s + 300.0
 
     print("\nGNSS throughout (after the first 300 s; attitude while moving):")
-    # "consistency": process noise inflated over sensors.toml (and a position random walk for the
-    # time-correlated GNSS error) until the NEES is consistent -- the accuracy it costs is the point
-    consistency = {"ins_gnss": {"nhc_enabled": True, "position_psd_m2ps": 0.03},
-                   "gyro": {"bias_instability_dph": 25.0, "arw_dpsh": 0.5},
-                   "accel": {"bias_instability_mg": 0.15, "vrw_mpsh": 0.1}}
-    for label, over in (("full", {"ins_gnss": {}}), ("full+nhc", {"ins_gnss": {"nhc_enabled": True}}),
-                        ("full+nhc consistency-tuned", consistency)):
+    previous = {"ins_gnss": {"estimate_gnss_bias": False, "position_psd_m2ps": 0.0,
+                             "imu_body_misalignment_mrad": 0.0}}
+    for label, over in (("full (default; auto: ground, NHC)", {"ins_gnss": {}}),
+                        ("full, vehicle air (no NHC)", {"ins_gnss": {"vehicle": "air"}}),
+                        ("full, previous defaults (NHC)", previous)):
         cfg = copy.deepcopy(config)
         cfg["ins_gnss"].update(over["ins_gnss"])
         cfg["sensors"]["gyro"].update(over.get("gyro", {}))
         cfg["sensors"]["accel"].update(over.get("accel", {}))
-        mode = InsGnssMode(cfg, init, "full", smooth=True)
+        mode = InsGnssMode(cfg, init, "full", smooth=True, metadata=rec.metadata)
         sol, _ev, wall = fc.run(mode, rec, init.time_s)
         n = len(sol)
         e = fc.errors(sol, truth)
@@ -124,7 +124,7 @@ def main() -> None:
         mean, lo, hi, cnt = _nees(sol, e, t_eval)
         print(f"      NEES (6 dof, diagonal, every 10 s, {cnt} samples): mean {mean:.2f}, "
               f"95 % bounds [{lo:.2f}, {hi:.2f}] -> {'inside' if lo <= mean <= hi else 'OUTSIDE'}")
-        print(f"      final gyro bias {md['gyro_bias_final_dph']} deg/h, "
+        print(f"      vehicle {md['vehicle']}; final gyro bias {md['gyro_bias_final_dph']} deg/h, "
               f"scale {md['gyro_scale_final_ppm']} ppm; "
               f"accel {md['acc_bias_final_mg']} mg; rejected pos/vel "
               f"{md['gnss_position_rejected']}/{md['gnss_velocity_rejected']}; smoother "
@@ -136,18 +136,18 @@ def main() -> None:
         return
     a, d = init.time_s + args.outage_at, 60.0
     print(f"\n60 s GNSS outage from t = {a:.0f} s (true speed there {np.interp(a, e.t, e.speed):.1f} m/s):")
-    cases = [("paper", "paper", False, {}), ("full", "full", False, {}),
-             ("full+nhc", "full", False, {"nhc_enabled": True}), ("full+smooth", "full", True, {}),
-             ("full+nhc+smooth", "full", True, {"nhc_enabled": True})]
+    cases = [("paper", "paper", False, {}), ("full, air (no NHC)", "full", False, {"vehicle": "air"}),
+             ("full (NHC)", "full", False, {}), ("full, air, smooth", "full", True, {"vehicle": "air"}),
+             ("full (NHC), smooth", "full", True, {})]
     for label, est, smooth, over in cases:
         cfg = copy.deepcopy(config)
         cfg["ins_gnss"].update(over)
-        m = InsGnssMode(cfg, init, est, smooth=smooth)
+        m = InsGnssMode(cfg, init, est, smooth=smooth, metadata=rec.metadata)
         s, _ev, _w = fc.run(m, rec, init.time_s, outages=[(a, d)])
         if smooth:
             s = fc.smoothed(m, s)
         o = _outage(fc.errors(s, truth), a, d)
-        print(f"  {label:16s} max horizontal {o['max_h']:8.2f} m; max roll {o['max_roll']:.3f} pitch "
+        print(f"  {label:20s} max horizontal {o['max_h']:8.2f} m; max roll {o['max_roll']:.3f} pitch "
               f"{o['max_pitch']:.3f} heading {o['max_heading']:.3f} deg; "
               f"recovery position {o['pos_rec']:.2f} s, attitude {o['att_rec']:.2f} s")
 

@@ -86,16 +86,25 @@ def test_full_filter_nees_is_inside_its_bounds_by_default(sim_drive) -> None:
     nees, n = _nees(sol, truth, init.time_s + 200.0)
     lo, hi = chi2_mean_bounds(6, n, 0.95)
     assert n == 40 and lo == pytest.approx(4.97, abs=0.01) and hi == pytest.approx(7.12, abs=0.01)
-    assert lo <= nees <= hi, nees                 # 6.08 measured
-    # the previous defaults (no GNSS error states, no position noise, no mounting term) were
-    # over-confident by ~5x on the same data
-    old = load_config(overrides={"ins_gnss": {"estimate_gnss_bias": False, "position_psd_m2ps": 0.0,
+    assert lo <= nees <= hi, nees                 # 6.37 measured
+    # the alternative: GNSS error states with a small position random walk, also consistent
+    gb = load_config(overrides={"ins_gnss": {"estimate_gnss_bias": True, "position_psd_m2ps": 0.001}})
+    sol_gb = _run_sim(InsGnssMode(gb, init, "full", metadata=rec.metadata), rec, init.time_s)
+    nees_gb, _ = _nees(sol_gb, truth, init.time_s + 200.0)
+    assert lo <= nees_gb <= hi, nees_gb          # 6.08 measured
+    # the consider terms change only the reported sigmas, not the solution
+    assert np.array_equal(sol["lat_rad"], _run_sim(InsGnssMode(load_config(overrides={"ins_gnss": {
+        "consider_gnss_correlated_error": False, "imu_body_misalignment_mrad": 0.0}}), init, "full",
+        metadata=rec.metadata), rec, init.time_s)["lat_rad"])
+    # the previous defaults (no consider terms) were over-confident by ~5x on the same data
+    old = load_config(overrides={"ins_gnss": {"consider_gnss_correlated_error": False,
                                               "imu_body_misalignment_mrad": 0.0}})
     sol_old = _run_sim(InsGnssMode(old, init, "full", metadata=rec.metadata), rec, init.time_s)
     nees_old, _ = _nees(sol_old, truth, init.time_s + 200.0)
     assert nees_old > 3.0 * hi                     # 29 measured
-    # the mounting term: roll/pitch sigmas are the filter's own combined with 0.25 mrad
-    assert np.min(sol["roll_std_rad"][sol["time_s"] > init.time_s + 200.0]) >= 0.25e-3
+    # the consider terms: roll/pitch sigmas at least 0.25 mrad, position sigmas at least 0.3 m
+    late = sol["time_s"] > init.time_s + 200.0
+    assert np.min(sol["roll_std_rad"][late]) >= 0.25e-3 and np.min(sol["pos_std_e_m"][late]) >= 0.3
 
 
 # ---- vehicle type and the non-holonomic constraint --------------------------------------------

@@ -80,13 +80,17 @@ def resolve_vehicle(setting: str, metadata: dict[str, dict[str, str]] | None = N
     return "ground", "auto: /air without total (pitot) pressure"
 
 
-def _add_mounting_std(records: np.ndarray, std_rad: float) -> None:
-    """Add the unobservable IMU-to-body misalignment ``std_rad`` (1-sigma per axis) in quadrature
-    to the roll, pitch and heading 1-sigma fields of ``/nav/solution`` records, in place."""
-    if std_rad <= 0.0:
-        return
-    for f in ("roll_std_rad", "pitch_std_rad", "heading_std_rad"):
-        records[f] = np.hypot(records[f], std_rad)
+def _add_unestimated_std(records: np.ndarray, att_std_rad: float, pos_std_m: float) -> None:
+    """Add errors the filter follows but does not estimate, in quadrature, to the 1-sigma fields
+    of ``/nav/solution`` records (in place): ``att_std_rad`` (the IMU-to-body misalignment, per
+    axis) to roll, pitch and heading, ``pos_std_m`` (the GNSS time-correlated position error,
+    per axis) to the position sigmas."""
+    if att_std_rad > 0.0:
+        for f in ("roll_std_rad", "pitch_std_rad", "heading_std_rad"):
+            records[f] = np.hypot(records[f], att_std_rad)
+    if pos_std_m > 0.0:
+        for f in ("pos_std_n_m", "pos_std_e_m", "pos_std_d_m"):
+            records[f] = np.hypot(records[f], pos_std_m)
 
 
 def _finite(a: Any) -> np.ndarray:
@@ -218,6 +222,9 @@ class FusionMode:
         self.estimate_wind = bool(estimator == "baro" and bi["estimate_wind"])
         cfg[K.C_Q_WIND] = (bi["wind_rw_mps_per_sqrth"] / 60.0) ** 2
         self.mounting_std = ig["imu_body_misalignment_mrad"] * 1e-3 if estimator == "full" else 0.0
+        # without GNSS error states the position follows the GNSS correlated error: a consider term
+        self.gnss_corr_std = (corr if estimator == "full" and not gnss_states
+                              and ig["consider_gnss_correlated_error"] else 0.0)
         self.cfg = cfg
         self.gates = gate_thresholds(ig["gate_probability"], 6)
 
@@ -358,7 +365,7 @@ class FusionMode:
 
     def _records(self, sol: np.ndarray, inn: np.ndarray, bias: np.ndarray) -> dict[str, np.ndarray]:
         records = {channels.NAV_SOLUTION: _pack(channels.NAV_SOLUTION, sol[:, :19], sol[:, 19:21], 3)}
-        _add_mounting_std(records[channels.NAV_SOLUTION], self.mounting_std)
+        _add_unestimated_std(records[channels.NAV_SOLUTION], self.mounting_std, self.gnss_corr_std)
         records[channels.NAV_INNOVATION] = _pack_innovations(inn)
         if self.estimator == "full":
             records[channels.NAV_SENSOR_BIAS] = _pack(channels.NAV_SENSOR_BIAS, bias, None, 0)
@@ -396,7 +403,7 @@ class FusionMode:
         if not self._smoothed_ready:
             self.finish()
         out = self.smoother.apply(solution_block)
-        _add_mounting_std(out, self.mounting_std)
+        _add_unestimated_std(out, self.mounting_std, self.gnss_corr_std)
         return out
 
     def _heading_source(self) -> str:
