@@ -262,3 +262,38 @@ def test_attitude_error_across_the_euler_branch_in_a_loop() -> None:
     q1 = euler_to_quat(np.pi, 89.95 * D2R, np.pi + 30 * D2R)
     q2 = euler_to_quat(0.0, 89.9 * D2R, 30 * D2R)
     assert 2 * math.degrees(math.acos(min(1.0, abs(float(np.dot(q1, q2)))))) < 0.2
+
+
+@given(st.lists(st.floats(min_value=0.01, max_value=2.0), min_size=1, max_size=30),
+       st.lists(st.floats(min_value=-3.0, max_value=70.0), min_size=1, max_size=60),
+       st.integers(min_value=0, max_value=2**31 - 1))
+def test_interpolation_kernel_against_numpy(dts: list[float], times: list[float], seed: int) -> None:
+    """The compiled interpolation against np.interp (linear fields) and the wrapped-angle rule."""
+    rng = np.random.default_rng(seed)
+    rt = np.cumsum(dts)
+    ref = empty_records(REFERENCE, len(rt))
+    ref["time_s"] = rt
+    ref["lat_rad"] = rng.uniform(-1.5, 1.5, len(rt))
+    ref["alt_m"] = rng.uniform(-100, 5000, len(rt))
+    ref["heading_rad"] = rng.uniform(0, 2 * np.pi, len(rt))
+    ref["pitch_rad"] = rng.uniform(-1.5, 1.5, len(rt))
+    t = np.sort(np.asarray(times))
+    gap = 1.0
+    out = interpolate_reference(ref, t, max_gap_s=gap)
+    i = np.searchsorted(rt, t, side="right") - 1
+    inside = ((i >= 0) & (i < len(rt) - 1)) | (t == rt[-1])
+    i0 = np.clip(i, 0, max(len(rt) - 2, 0))
+    i1 = np.minimum(i0 + 1, len(rt) - 1)
+    inside &= (rt[i1] - rt[i0]) <= gap
+    assert np.array_equal(np.isfinite(out["lat_rad"]), inside)
+    if inside.any():
+        np.testing.assert_allclose(out["lat_rad"][inside], np.interp(t[inside], rt, ref["lat_rad"]),
+                                   rtol=0, atol=1e-12)
+        np.testing.assert_allclose(out["alt_m"][inside], np.interp(t[inside], rt, ref["alt_m"]),
+                                   rtol=0, atol=1e-9)
+        h = out["heading_rad"][inside]
+        assert np.all((h >= 0.0) & (h < 2 * np.pi))
+        # heading moves along the shorter arc: within the wrapped distance of both neighbours
+        d_total = np.abs(wrap_pi(ref["heading_rad"][i1[inside]] - ref["heading_rad"][i0[inside]]))
+        d_left = np.abs(wrap_pi(h - ref["heading_rad"][i0[inside]]))
+        assert np.all(d_left <= d_total + 1e-9)

@@ -35,10 +35,6 @@ from kinsreplay.channels import NAV_ERROR, REFERENCE, empty_records
 
 TWO_PI = 2.0 * np.pi
 
-#: Reference fields interpolated linearly / as wrapped angles
-_LINEAR_FIELDS = ("lat_rad", "alt_m", "vn_mps", "ve_mps", "vd_mps", "pitch_rad")
-_ANGLE_FIELDS = ("lon_rad", "roll_rad", "heading_rad")
-
 
 def wrap_pi(x: np.ndarray | float) -> np.ndarray:
     """Angles (rad) wrapped to (−π, π]."""
@@ -64,46 +60,43 @@ def clean_reference(ref: np.ndarray) -> tuple[np.ndarray, int]:
     return ref[keep], int(len(ref) - keep.sum())
 
 
+def _columns(recs: np.ndarray, names: tuple[str, ...]) -> np.ndarray:
+    """Fields of structured records as one float64 (n, len(names)) array, columns contiguous."""
+    out = np.empty((len(recs), len(names)), order="F")
+    for c, name in enumerate(names):
+        out[:, c] = recs[name]
+    return out
+
+
 def interpolate_reference(ref: np.ndarray, t: np.ndarray, max_gap_s: float) -> np.ndarray:
-    """The reference (``kins.Reference`` records, strictly increasing time) at times ``t`` (s).
+    """The reference (``kins.Reference`` records, strictly increasing time) at times ``t`` (s,
+    increasing).
 
     Returns ``kins.Reference`` records with ``time_s = t``; NaN outside the reference's span or
     across a gap longer than ``max_gap_s`` seconds.
     """
-    t = np.asarray(t, dtype=np.float64)
+    return _as_reference(t, _interpolated(ref, t, max_gap_s))
+
+
+def _interpolated(ref: np.ndarray, t: np.ndarray, max_gap_s: float) -> np.ndarray:
+    """The interpolated reference values, (len(t), 9) in :data:`_error_kernels.REF_COLUMNS` order."""
+    from kinsreplay.analysis._error_kernels import REF_COLUMNS, REF_WRAP, interpolate_kernel
+
+    t = np.ascontiguousarray(t, dtype=np.float64)
+    vals = np.full((len(t), len(REF_COLUMNS)), np.nan, order="F")       # columns contiguous
+    if len(ref) and len(t):
+        interpolate_kernel(np.ascontiguousarray(ref["time_s"], dtype=np.float64), _columns(ref, REF_COLUMNS),
+                           t, float(max_gap_s), REF_WRAP, vals)
+    return vals
+
+
+def _as_reference(t: np.ndarray, vals: np.ndarray) -> np.ndarray:
+    from kinsreplay.analysis._error_kernels import REF_COLUMNS
+
     out = empty_records(REFERENCE, len(t))
     out["time_s"] = t
-    n = len(ref)
-    if n == 0 or len(t) == 0:
-        return out
-    rt = ref["time_s"]
-    i = np.searchsorted(rt, t, side="right") - 1          # left neighbour
-    exact_last = (i == n - 1) & (t == rt[n - 1])
-    valid = (i >= 0) & ((i < n - 1) | exact_last)
-    i0 = np.clip(i, 0, max(n - 2, 0))
-    i1 = np.minimum(i0 + 1, n - 1)
-    if n == 1:
-        i0 = i1 = np.zeros(len(t), dtype=np.intp)
-    span = rt[i1] - rt[i0]
-    valid &= span <= max_gap_s
-    with np.errstate(invalid="ignore", divide="ignore"):
-        w = np.where(span > 0, (t - rt[i0]) / np.where(span > 0, span, 1.0), 0.0)
-    w = np.where(exact_last, 1.0, w)
-    at_left = w == 0.0
-    at_right = w == 1.0
-    for name in _LINEAR_FIELDS + _ANGLE_FIELDS:
-        a0 = ref[name][i0]
-        a1 = ref[name][i1]
-        d = a1 - a0
-        if name in _ANGLE_FIELDS:
-            d = wrap_pi(d)
-        v = a0 + w * d
-        v = np.where(at_left, a0, np.where(at_right, a1, v))
-        if name == "lon_rad" or name == "roll_rad":
-            v = wrap_pi(v)
-        elif name == "heading_rad":
-            v = wrap_2pi(v)
-        out[name] = np.where(valid, v, np.nan)
+    for c, name in enumerate(REF_COLUMNS):
+        out[name] = vals[:, c]
     return out
 
 
@@ -134,33 +127,40 @@ def solution_errors(sol: np.ndarray, ref_at: np.ndarray) -> np.ndarray:
     Position errors in NED (m) at the reference position; velocity errors NED (m/s); attitude
     errors as wrapped Euler-angle differences (rad, (−π, π]). NaN where the reference is NaN.
     """
+    from kinsreplay.analysis._error_kernels import REF_COLUMNS
+
+    return _errors_from(sol, _columns(ref_at, REF_COLUMNS))
+
+
+_MOTION = ("vn_mps", "ve_mps", "vd_mps", "roll_rad", "pitch_rad", "heading_rad")
+
+
+def _errors_from(sol: np.ndarray, ra: np.ndarray) -> np.ndarray:
+    """:func:`solution_errors` with the reference as a (n, 9) value array."""
+    from kinsreplay.analysis._error_kernels import motion_errors_kernel
+
     n = len(sol)
     err = empty_records(NAV_ERROR, n)
     err["time_s"] = sol["time_s"]
     if n == 0:
         return err
-    ok = np.isfinite(ref_at["lat_rad"]) & np.isfinite(ref_at["lon_rad"]) & np.isfinite(ref_at["alt_m"])
-    if ok.any():
-        north, east, down = ned_at_origins(
-            sol["lat_rad"][ok], sol["lon_rad"][ok], sol["alt_m"][ok],
-            ref_at["lat_rad"][ok], ref_at["lon_rad"][ok], ref_at["alt_m"][ok],
-        )
+    ok = np.isfinite(ra[:, 0]) & np.isfinite(ra[:, 1]) & np.isfinite(ra[:, 2])
+    if ok.all():
+        north, east, down = ned_at_origins(sol["lat_rad"], sol["lon_rad"], sol["alt_m"],
+                                           ra[:, 0], ra[:, 1], ra[:, 2])
+        err["north_m"], err["east_m"], err["down_m"] = north, east, down
+        err["horizontal_m"] = np.hypot(north, east)
+    elif ok.any():
+        north, east, down = ned_at_origins(sol["lat_rad"][ok], sol["lon_rad"][ok], sol["alt_m"][ok],
+                                           ra[ok, 0], ra[ok, 1], ra[ok, 2])
         err["north_m"][ok] = north
         err["east_m"][ok] = east
         err["down_m"][ok] = down
         err["horizontal_m"] = np.hypot(err["north_m"], err["east_m"])
-    for name in ("vn_mps", "ve_mps", "vd_mps"):
-        err[name] = sol[name] - ref_at[name]
-    d1 = [wrap_pi(sol[n] - ref_at[n]) for n in ("roll_rad", "pitch_rad", "heading_rad")]
-    # the same rotation as (roll + pi, +-pi - pitch, heading + pi): near pitch +-90 deg (a loop)
-    # the two sides may use different branches; the error is the smaller of the two differences
-    pitch = ref_at["pitch_rad"]
-    alt_pitch = np.where(pitch >= 0.0, np.pi - pitch, -np.pi - pitch)
-    d2 = [wrap_pi(sol["roll_rad"] - ref_at["roll_rad"] - np.pi), wrap_pi(sol["pitch_rad"] - alt_pitch),
-          wrap_pi(sol["heading_rad"] - ref_at["heading_rad"] - np.pi)]
-    use2 = (d2[0] ** 2 + d2[1] ** 2 + d2[2] ** 2) < (d1[0] ** 2 + d1[1] ** 2 + d1[2] ** 2)
-    for name, a, b in zip(("roll_rad", "pitch_rad", "heading_rad"), d1, d2, strict=True):
-        err[name] = np.where(use2, b, a)
+    motion = np.empty((n, 6), order="F")
+    motion_errors_kernel(_columns(sol, _MOTION), ra, motion)
+    for c, name in enumerate(_MOTION):
+        err[name] = motion[:, c]
     return err
 
 
@@ -173,8 +173,10 @@ class ErrorStream:
     more reference (or for :meth:`finish`, which gives them NaN beyond the reference's end).
     """
 
-    def __init__(self, max_gap_s: float) -> None:
+    def __init__(self, max_gap_s: float, keep_reference: bool = True) -> None:
+        """``keep_reference``: also keep :attr:`last_reference` (the interpolated reference records)."""
         self.max_gap_s = float(max_gap_s)
+        self.keep_reference = bool(keep_reference)
         self._ref: np.ndarray = empty_records(REFERENCE, 0)
         self._pending: np.ndarray | None = None
         self._last_ref_t = -np.inf
@@ -219,10 +221,12 @@ class ErrorStream:
         return sol, self._errors(sol)
 
     def _errors(self, sol: np.ndarray) -> np.ndarray:
-        self.last_reference = interpolate_reference(self._ref, sol["time_s"], self.max_gap_s)
+        vals = _interpolated(self._ref, sol["time_s"], self.max_gap_s)
+        if self.keep_reference:
+            self.last_reference = _as_reference(sol["time_s"], vals)
         if len(sol) == 0:
             return empty_records(NAV_ERROR, 0)
-        err = solution_errors(sol, self.last_reference)
+        err = _errors_from(sol, vals)
         # keep only the reference epoch just before the last solution epoch handled, onwards
         k = int(np.searchsorted(self._ref["time_s"], sol["time_s"][-1], side="right")) - 1
         if k > 0:

@@ -76,7 +76,7 @@ def stats_from_file(path: str | Path, against: str | None = None, block_s: float
             for _t0, _t1, block in reader.iter_blocks([NAV_ERROR], block_s=block_s):
                 acc.push(block[NAV_ERROR])
         elif want is not None:
-            stream = ErrorStream(float(run["reference_max_gap_s"]))
+            stream = ErrorStream(float(run["reference_max_gap_s"]), keep_reference=False)
             for _t0, _t1, block in reader.iter_blocks([NAV_SOLUTION, want], block_s=block_s):
                 stream.push_reference(block[want])
                 acc.push(stream.push_solution(block[NAV_SOLUTION])[1])

@@ -46,23 +46,27 @@ def outage_mask(t: np.ndarray, outages: list[tuple[float, float]]) -> np.ndarray
 
 def location_messages(sol: np.ndarray) -> list[dict[str, Any]]:
     """``foxglove.LocationFix`` messages (as dicts) of solution records."""
-    out = []
-    for r in sol:
-        var = [float(r["pos_std_e_m"]) ** 2, float(r["pos_std_n_m"]) ** 2, float(r["pos_std_d_m"]) ** 2]
-        known = all(math.isfinite(v) for v in var)
-        t = float(r["time_s"])
-        sec = int(math.floor(t))
-        out.append({
-            "timestamp": {"seconds": sec, "nanos": min(int(round((t - sec) * 1e9)), 999_999_999)},
-            "frame_id": "wgs84",
-            "latitude": float(r["lat_rad"]) * DEG,
-            "longitude": float(r["lon_rad"]) * DEG,
-            "altitude": float(r["alt_m"]),
-            "position_covariance": ([var[0], 0.0, 0.0, 0.0, var[1], 0.0, 0.0, 0.0, var[2]] if known
-                                    else [0.0] * 9),
-            "position_covariance_type": 2 if known else 0,
-        })
-    return out
+    t = np.asarray(sol["time_s"], dtype=np.float64)
+    sec = np.floor(t)
+    nanos = np.minimum(np.round((t - sec) * 1e9), 999_999_999)
+    ve, vn, vd = (np.asarray(sol[f], dtype=np.float64) ** 2
+                  for f in ("pos_std_e_m", "pos_std_n_m", "pos_std_d_m"))
+    known = np.isfinite(ve) & np.isfinite(vn) & np.isfinite(vd)
+    cols = zip(sec.astype(np.int64).tolist(), nanos.astype(np.int64).tolist(),
+               (np.asarray(sol["lat_rad"], dtype=np.float64) * DEG).tolist(),
+               (np.asarray(sol["lon_rad"], dtype=np.float64) * DEG).tolist(),
+               np.asarray(sol["alt_m"], dtype=np.float64).tolist(), ve.tolist(), vn.tolist(), vd.tolist(),
+               known.tolist(), strict=True)
+    unknown = [0.0] * 9
+    return [{
+        "timestamp": {"seconds": s, "nanos": ns},
+        "frame_id": "wgs84",
+        "latitude": lat,
+        "longitude": lon,
+        "altitude": alt,
+        "position_covariance": [e, 0.0, 0.0, 0.0, n, 0.0, 0.0, 0.0, d] if k else list(unknown),
+        "position_covariance_type": 2 if k else 0,
+    } for s, ns, lat, lon, alt, e, n, d, k in cols]
 
 
 class OutputSink:
@@ -80,7 +84,8 @@ class OutputSink:
         self._out_thin = Thinner(output_rate_hz) if output_rate_hz else None
         self._fwd_thin = Thinner(output_rate_hz) if output_rate_hz else None
         self._loc_thin = Thinner(replay_cfg["location_rate_hz"])
-        self.errors = ErrorStream(replay_cfg["reference_max_gap_s"]) if with_reference else None
+        self.errors = (ErrorStream(replay_cfg["reference_max_gap_s"], keep_reference=False)
+                       if with_reference else None)
         self.stats = StatsAccumulator(outages, replay_cfg["recovery_window_s"], replay_cfg["recovery_factor"],
                                       replay_cfg["recovery_hold_s"], from_time_s=stats_from_time_s)
         self.counts = {"solution": 0, "solution_in": 0, "error": 0, "location": 0, "sensor_bias": 0,
