@@ -52,7 +52,8 @@ def test_expand_and_group() -> None:
 
 def test_replay_args() -> None:
     job = expand_jobs(["r.mcap"], [parse_variant("ins-gnss:full+smooth")], [7],
-                      gnss_outages=((100.0, 60.0),), outage_schedule="random:2:30", against="truth")[0]
+                      gnss_outages=((100.0, 60.0),), outage_schedule="random:2:30", against="truth",
+                      stats_from_s=300.0)[0]
     args = replay_args(job, "r.mcap", "o.mcap")
     assert args[:4] == ["replay", "r.mcap", "--mode", "ins-gnss"]
     assert "--smooth" in args
@@ -60,6 +61,7 @@ def test_replay_args() -> None:
     assert args[args.index("--outage-schedule") + 1] == "random:2:30"
     assert args[args.index("--seed") + 1] == "7"
     assert args[args.index("--against") + 1] == "truth"
+    assert args[args.index("--stats-from") + 1] == "300"
     assert args[args.index("--json") - 1] == "o.mcap"
 
 

@@ -49,6 +49,7 @@ class Job:
     outage_schedule: str | None = None
     against: str | None = None
     config_path: str | None = None
+    stats_from_s: float | None = None
 
 
 def parse_variant(text: str) -> ModeVariant:
@@ -90,7 +91,8 @@ def parse_recording(text: str) -> tuple[str, str | None, float | None]:
 
 def expand_jobs(recordings: list[str], variants: list[ModeVariant], seeds: list[int], *,
                 gnss_outages: tuple[tuple[float, float], ...] = (), outage_schedule: str | None = None,
-                against: str | None = None, config_path: str | None = None) -> list[Job]:
+                against: str | None = None, config_path: str | None = None,
+                stats_from_s: float | None = None) -> list[Job]:
     """The cross product, in a stable order (recording, then variant, then seed)."""
     jobs: list[Job] = []
     for rec in recordings:
@@ -98,7 +100,7 @@ def expand_jobs(recordings: list[str], variants: list[ModeVariant], seeds: list[
         for variant in variants:
             for seed in seeds:
                 jobs.append(Job(len(jobs), rec, variant, seed, gnss_outages, outage_schedule, against,
-                                config_path))
+                                config_path, stats_from_s))
     return jobs
 
 

@@ -50,6 +50,8 @@ def replay_args(job: Job, recording_path: str, out_path: str) -> list[str]:
         args += ["--against", job.against]
     if job.config_path:
         args += ["--config", job.config_path]
+    if job.stats_from_s is not None:
+        args += ["--stats-from", f"{job.stats_from_s:g}"]
     return args
 
 

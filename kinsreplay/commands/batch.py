@@ -21,6 +21,8 @@ def command(
         None, "--outage-schedule", help="random:COUNT:DURATION, drawn with each run's seed."),
     against: str | None = typer.Option(None, "--against", help="truth or reference."),
     config: Path | None = typer.Option(None, "--config", help="Configuration TOML for every run."),
+    stats_from: float | None = typer.Option(
+        None, "--stats-from", metavar="S", help="Error statistics from S s after the recording start."),
     workers: int = typer.Option(0, "--workers", help="Local worker processes (0: one per core)."),
     scheduler: str | None = typer.Option(
         None, "--scheduler", help="Dask distributed scheduler address, e.g. tcp://HOST:8786."),
@@ -57,7 +59,7 @@ def command(
     jobs = expand_jobs([r if r.startswith("sim:") else str(Path(r).resolve()) for r in recordings],
                        variants, list(range(seed_start, seed_start + seeds)), gnss_outages=outages,
                        outage_schedule=outage_schedule, against=against,
-                       config_path=str(config.resolve()) if config else None)
+                       config_path=str(config.resolve()) if config else None, stats_from_s=stats_from)
     n_workers = workers if workers > 0 else (os.cpu_count() or 1)
 
     from rich.console import Console
