@@ -297,3 +297,24 @@ def test_interpolation_kernel_against_numpy(dts: list[float], times: list[float]
         d_total = np.abs(wrap_pi(ref["heading_rad"][i1[inside]] - ref["heading_rad"][i0[inside]]))
         d_left = np.abs(wrap_pi(h - ref["heading_rad"][i0[inside]]))
         assert np.all(d_left <= d_total + 1e-9)
+
+
+def test_chunk_kernel_against_numpy() -> None:
+    """The compiled chunk pass: moments vs numpy, histogram vs the bin rule evaluated with numpy."""
+    from kinsreplay.analysis import stats as st_mod
+
+    rng = np.random.default_rng(7)
+    x = np.concatenate((rng.normal(0.3, 2.0, 5000), [0.0, 1e-15, -3e15, 1.0, -0.5]))
+    acc = ChannelStats()
+    acc.push(x)
+    res = acc.result()
+    assert res["count"] == len(x)
+    assert res["mean"] == pytest.approx(float(np.mean(x)), rel=1e-12)
+    assert res["std"] == pytest.approx(float(np.std(x)), rel=1e-12)
+    assert res["rms"] == pytest.approx(float(np.sqrt(np.mean(x * x))), rel=1e-12)
+    assert res["max_abs"] == 3e15
+    ax = np.abs(x)
+    with np.errstate(divide="ignore"):
+        k = np.floor((np.log2(ax) - st_mod._MIN_EXP) * st_mod._BINS_PER_OCTAVE)
+    idx = np.where(ax == 0.0, 0, np.clip(k, 0, st_mod._NBINS - 3) + 1).astype(np.intp)
+    np.testing.assert_array_equal(acc.hist, np.bincount(idx, minlength=st_mod._NBINS))

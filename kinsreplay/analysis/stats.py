@@ -89,19 +89,19 @@ class ChannelStats:
             self._buffered = len(rest)
 
     def _add_chunk(self, x: np.ndarray) -> None:
+        from kinsreplay.analysis._stats_kernels import chunk_moments
+
         nb = len(x)
-        mb = float(np.mean(x))
-        m2b = float(np.sum((x - mb) ** 2))
+        mb, m2b, sumsq, max_abs = chunk_moments(np.ascontiguousarray(x, dtype=np.float64), self.hist,
+                                                _BINS_PER_OCTAVE, _MIN_EXP, _NBINS)
         na = self.n
         n = na + nb
         delta = mb - self.mean
         self.mean = self.mean + delta * nb / n
         self.m2 = self.m2 + m2b + delta * delta * na * nb / n
         self.n = n
-        self.sumsq += float(np.sum(x * x))
-        ax = np.abs(x)
-        self.max_abs = max(self.max_abs, float(ax.max()))
-        self.hist += np.bincount(_bin_index(ax), minlength=_NBINS)
+        self.sumsq += sumsq
+        self.max_abs = max(self.max_abs, max_abs)
 
     def result(self) -> dict[str, float | int | None]:
         """The figures, after flushing the last partial chunk (the accumulator stays usable)."""
@@ -119,15 +119,6 @@ class ChannelStats:
             "max_abs": _none_if_nan(self.max_abs),
             "count": int(self.n),
         }
-
-
-def _bin_index(ax: np.ndarray) -> np.ndarray:
-    """Histogram bin of |x|: 0 for exact zero, else 1 + floor(1024 · (log2|x| − MIN_EXP))."""
-    with np.errstate(divide="ignore"):
-        lg = np.log2(ax)
-    idx = np.floor((lg - _MIN_EXP) * _BINS_PER_OCTAVE)
-    idx = np.clip(idx, 0, _NBINS - 3) + 1
-    return np.where(ax == 0.0, 0, idx).astype(np.intp)
 
 
 def _bin_edges(k: int) -> tuple[float, float]:
