@@ -51,11 +51,16 @@ def solution_records(n: int) -> np.ndarray:
     return r
 
 
-def chunk_records(path: Path) -> list[bytes]:
-    """The whole Chunk records of a file, in file order (through our chunk index)."""
+def chunk_records(path: Path, topics: tuple[str, ...] | None = None) -> list[bytes]:
+    """The whole Chunk records of a file (those holding only ``topics`` if given), in file order."""
     data = path.read_bytes()
     with McapReader(path) as r:
-        return [data[c.offset : c.offset + c.length] for c in sorted(r._chunks, key=lambda c: c.offset)]
+        ids = None if topics is None else {r._channel_for(t).id for t in topics}
+        return [
+            data[c.offset : c.offset + c.length]
+            for c in sorted(r._chunks, key=lambda c: c.offset)
+            if ids is None or (c.channels is not None and c.channels <= ids)
+        ]
 
 
 def library_messages(path: Path) -> dict[str, list[tuple[int, bytes, object]]]:
@@ -122,22 +127,48 @@ def test_reserved_channels_are_copied_chunk_for_chunk(source, tmp_path: Path) ->
     assert summary.statistics.message_end_time == round(3999 / 200.0 * 1e9)
 
 
-def test_copy_with_taken_channel_ids_reencodes_same_values(source, tmp_path: Path) -> None:
-    """Without a reservation the output's own channels took the source's ids: the copy
-    falls back to decoding and re-encoding, with identical values."""
-    src, imu, gnss = source
+def test_channel_ids_come_from_topic_names(source, tmp_path: Path) -> None:
+    """Our writer numbers channels by topic (CRC-32 based): a copy into an output whose own
+    channels were written first still keeps the source's ids, so its chunks copy verbatim."""
+    import zlib
+
+    src, imu, _ = source
     dst = tmp_path / "dst.mcap"
     with McapReader(src) as r, McapWriter(dst) as w:
-        w.write_records("/nav/solution", solution_records(10))  # takes channel id 1 (= source /imu)
+        w.write_records("/nav/solution", solution_records(10))
         w.copy_channels(r, ["/imu", "/gnss"])
+    with McapReader(dst) as r:
+        ids = {c.topic: c.id for c in r.channels.values()}
+        assert r.read("/imu").tobytes() == imu.tobytes()
+    assert ids == {t: zlib.crc32(t.encode()) % 0xFFFF + 1 for t in ("/nav/solution", "/imu", "/gnss")}
+    copied = chunk_records(src, ("/imu", "/gnss"))
+    assert len(copied) > 10 and all(c in set(chunk_records(dst)) for c in copied)
+
+
+def test_copy_with_taken_channel_ids_reencodes_same_values(tmp_path: Path) -> None:
+    """A source channel whose id is taken in the output (here: a file whose /imu2 has the id our
+    writer gives /nav/solution) is decoded and re-encoded, with identical bytes."""
+    import zlib
+
+    taken = zlib.crc32(b"/nav/solution") % 0xFFFF + 1
+    imu = imu_records(600)
+    src = tmp_path / "src.mcap"
+    with McapWriter(src, chunk_size=4000) as w:
+        w._channel("/imu2", "kins.Imu", channel_id=taken)  # as another writer might number it
+        w.write_records("/imu2", imu, schema="kins.Imu")
+    dst = tmp_path / "dst.mcap"
+    with McapReader(src) as r, McapWriter(dst) as w:
+        assert r._channel_for("/imu2").id == taken
+        w.write_records("/nav/solution", solution_records(10))
+        w.copy_channels(r, ["/imu2"])
         with pytest.raises(KinsError, match="already written; cannot copy"):
-            w.copy_channels(r, ["/imu"])
+            w.copy_channels(r, ["/imu2"])
     assert not set(chunk_records(src)) & set(chunk_records(dst))
     with McapReader(dst) as r:
-        assert r.read("/imu").tobytes() == imu.tobytes()
-        assert r.read("/gnss").tobytes() == gnss.tobytes()
-    lib = library_messages(dst)
-    assert [t for t, _, _ in lib["/imu"]] == list(np.rint(imu["time_s"] * 1e9).astype(int))
+        assert r._channel_for("/imu2").id != taken
+        assert r.read("/imu2").tobytes() == imu.tobytes()
+    lib_src, lib_dst = library_messages(src), library_messages(dst)
+    assert [(t, d) for t, d, _ in lib_dst["/imu2"]] == [(t, d) for t, d, _ in lib_src["/imu2"]]
 
 
 def test_copy_of_library_file_with_definitions_inside_chunks(tmp_path: Path) -> None:
@@ -177,7 +208,8 @@ def test_copy_of_library_file_with_definitions_inside_chunks(tmp_path: Path) -> 
 def test_copy_from_recovering_reader_leaves_out_damaged_chunks(source, tmp_path: Path) -> None:
     src, imu, _ = source
     with McapReader(src) as r:
-        bad = sorted((c for c in r._chunks if c.channels == frozenset({1})), key=lambda c: c.offset)[2]
+        imu_id = r._channel_for("/imu").id
+        bad = sorted((c for c in r._chunks if c.channels == frozenset({imu_id})), key=lambda c: c.offset)[2]
     data = bytearray(src.read_bytes())
     mid = bad.offset + bad.length // 2
     data[mid : mid + 32] = bytes(32)

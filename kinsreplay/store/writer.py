@@ -73,6 +73,14 @@ from kinsreplay.store.schemas import (
 
 #: default chunk size, uncompressed bytes
 DEFAULT_CHUNK_SIZE = 4 * 1024 * 1024
+#: default zstd level of recorded (sensor) channels: written once, kept
+RECORDED_LEVEL = 1
+#: default zstd level of derived channels (``/nav/...``, ``/replay/...``: computed by a
+#: replay, written at the IMU rate, re-computable): zstd's fast mode, ~1.7x faster to
+#: compress than level 1 for ~4 % larger chunks (benchmarks/store_bench.py)
+DERIVED_LEVEL = -3
+#: topic prefixes of derived channels
+DERIVED_PREFIXES = ("/nav/", "/replay/")
 
 
 @dataclass
@@ -94,6 +102,8 @@ class _Channel:
     raw_bytes: int = 0
     # declared by reserve_channels / created by copy_channels, not yet written to otherwise
     copy_target: bool = False
+    # zstd level of the channel's chunks
+    level: int = 1
 
 
 @dataclass
@@ -123,7 +133,9 @@ class McapWriter:
         metadata: metadata records (name -> {key: value}) written at the start.
         chunk_size: target uncompressed chunk size, bytes.
         compression: ``"zstd"`` (default), ``"lz4"`` or ``""`` (none).
-        level: zstd compression level (negative levels are zstd's fast modes).
+        level: zstd compression level of every channel (negative levels are zstd's fast
+            modes); default: :data:`DERIVED_LEVEL` for derived channels (topics starting
+            with :data:`DERIVED_PREFIXES`), :data:`RECORDED_LEVEL` for the others.
         crc: also compute the chunk CRC-32s and the data-section CRC-32 (default False: the
             compressor's frame checksum protects each chunk; see the module docstring).
     """
@@ -135,7 +147,7 @@ class McapWriter:
         *,
         chunk_size: int = DEFAULT_CHUNK_SIZE,
         compression: str = "zstd",
-        level: int = 1,
+        level: int | None = None,
         crc: bool = False,
     ) -> None:
         if compression not in ("zstd", "lz4", ""):
@@ -164,7 +176,8 @@ class McapWriter:
         if compression == "zstd":
             import zstandard
 
-            self._zstd = zstandard.ZstdCompressor(level=level, write_checksum=True)
+            self._zstd_of: dict[int, Any] = {}
+            self._zstandard = zstandard
 
     # context manager -------------------------------------------------------------------
     def __enter__(self) -> McapWriter:
@@ -230,6 +243,18 @@ class McapWriter:
             self._write(rec)
         return self._schemas[key]
 
+    def _auto_channel_id(self, topic: str) -> int:
+        """A channel id from the topic name (CRC-32 mod 65535, + 1; the next free one on a
+        collision): the same topic gets the same id in every file this writer makes, and
+        different topics rarely share one, so channels copied from another file usually keep
+        their ids (and their chunks can be copied verbatim) whatever was written before."""
+        if len(self._channel_ids) >= 0xFFFF:
+            raise KinsError(f"{self.path}: too many channels (MCAP channel ids are 16-bit)")
+        cid = zlib.crc32(topic.encode()) % 0xFFFF + 1
+        while cid in self._channel_ids:
+            cid = cid % 0xFFFF + 1
+        return cid
+
     def _channel(
         self,
         topic: str,
@@ -262,7 +287,7 @@ class McapWriter:
             encoding, data = schema_data
         sid = self._schema_id(name, encoding, data)
         if channel_id is None or channel_id in self._channel_ids or not 0 < channel_id <= 0xFFFF:
-            channel_id = next(i for i in range(1, 0x10000) if i not in self._channel_ids)
+            channel_id = self._auto_channel_id(topic)
         cid = channel_id
         self._channel_ids.add(cid)
         rec = record(
@@ -273,7 +298,10 @@ class McapWriter:
         self._write(rec)
         ours = encoding == "protobuf" and message_encoding == "protobuf" and name in _SCHEMA_MODULES
         layout = fixed_layout(name) if ours else None
-        ch = _Channel(id=cid, topic=topic, schema_id=sid, schema_name=name, layout=layout)
+        level = self._level
+        if level is None:
+            level = DERIVED_LEVEL if topic.startswith(DERIVED_PREFIXES) else RECORDED_LEVEL
+        ch = _Channel(id=cid, topic=topic, schema_id=sid, schema_name=name, layout=layout, level=level)
         self._channels[topic] = ch
         return ch
 
@@ -509,7 +537,7 @@ class McapWriter:
         assert ch.buf is not None and ch.times is not None and ch.offsets is not None
         ch.count += n
         ch.n_buf = 0
-        self._write_chunk(ch.buf[:n].reshape(-1), {ch.id: (ch.times[:n], ch.offsets[:n])})
+        self._write_chunk(ch.buf[:n].reshape(-1), {ch.id: (ch.times[:n], ch.offsets[:n])}, ch.level)
 
     def _append_raw(self, ch: _Channel, log_times: list[int], payloads: list[bytes]) -> None:
         for t, p in zip(log_times, payloads, strict=True):
@@ -537,20 +565,25 @@ class McapWriter:
         ch.count += len(ch.raw)
         ch.raw = []
         ch.raw_bytes = 0
-        self._write_chunk(np.frombuffer(b"".join(parts), dtype=np.uint8), {ch.id: (times, offsets)})
+        self._write_chunk(np.frombuffer(b"".join(parts), dtype=np.uint8), {ch.id: (times, offsets)}, ch.level)
 
-    def _compress(self, data: np.ndarray) -> bytes | memoryview:
+    def _compress(self, data: np.ndarray, level: int) -> bytes | memoryview:
         if self._compression == "zstd":
-            return self._zstd.compress(data)
+            comp = self._zstd_of.get(level)
+            if comp is None:
+                comp = self._zstd_of[level] = self._zstandard.ZstdCompressor(level=level, write_checksum=True)
+            return comp.compress(data)
         if self._compression == "lz4":
             import lz4.frame
 
             return lz4.frame.compress(data, content_checksum=True)
         return memoryview(data)
 
-    def _write_chunk(self, data: np.ndarray, index: dict[int, tuple[np.ndarray, np.ndarray]]) -> None:
+    def _write_chunk(
+        self, data: np.ndarray, index: dict[int, tuple[np.ndarray, np.ndarray]], level: int
+    ) -> None:
         crc = zlib.crc32(data) if self._crc_on or not self._compression else 0
-        comp = self._compress(data)
+        comp = self._compress(data, level)
         start = min(int(t.min()) for t, _ in index.values())
         end = max(int(t.max()) for t, _ in index.values())
         head = (
