@@ -19,6 +19,13 @@ the ground.  Heading is not corrected (psi_D is not a state): it follows the gyr
 start-up write-off b0.  Angle of attack, sideslip and wind are not measured and enter as
 measurement error; the Q/R compromise is documented in ``config_defaults/baro_inertial.toml``.
 Solution mode 1.
+
+Optional, not in the paper (``baro_inertial.estimate_wind``, default off): the horizontal wind
+[w_N, w_E] as random-walk states, ``Z = V_ins - A [V_true, 0, 0]^T - w`` (the ground velocity
+is the air velocity plus the wind).  Without an absolute velocity or heading reference the wind
+is separated from the INS velocity error only through the start velocity (zero-velocity updates
+on the ground) and the Schuler dynamics; a heading error rotates it.  The final estimate is in
+``metadata()["wind_final_mps"]``.
 """
 
 from __future__ import annotations

@@ -16,8 +16,10 @@ time-correlated GNSS position error (both optional, on by default: 21 states), G
 with antenna lever arm and velocity (R from each fix's ``pos_std_*``/``vel_std_mps`` when
 present), the non-holonomic constraint for ground vehicles (``ins_gnss.vehicle``; Groves
 sec. 15.4.1), zero-velocity updates when standing still, chi-square gating.  The reported
-attitude 1-sigmas include the unobservable IMU-to-body misalignment
-(``imu_body_misalignment_mrad``).
+1-sigmas include two "consider" terms the solution follows but the filter does not estimate
+(Schmidt's consider covariance, here added to the outputs only): the GNSS time-correlated
+position error when its states are off (``consider_gnss_correlated_error``) and the IMU-to-body
+misalignment on attitude (``imu_body_misalignment_mrad``); with them the NEES is consistent.
 
 GNSS outages: after ``gnss_timeout_s`` without a fix the solution runs free-inertial (mode 3)
 or, with ``outage_mode = "baro-inertial"`` and ``/air`` recorded, baro-inertial (mode 1: the
