@@ -15,7 +15,9 @@ Figures printed:
 * the extra CPU time of ``--rrd`` and of ``--smooth``, each alone;
 * peak RSS of the replay process (VmHWM, each replay in a fresh subprocess) for H hours and
   for L hours (target: within 1.5x);
-* determinism: two runs give byte-identical /nav/solution and /nav/error.
+* determinism: two runs give byte-identical /nav/solution and /nav/error;
+* the engine's own per-epoch work alone (errors, statistics, LocationFix messages), timed
+  in-process on the output without the store's reads.
 Each replay runs once after a warm-up run (numba caches compiled) on a 2-core machine shared
 with other work, so the figures carry that noise.
 """
@@ -94,6 +96,37 @@ def replay_child(inp: Path, out: Path, rrd: Path | None = None, smooth: bool = F
     return json.loads(proc.stdout.strip().splitlines()[-1])
 
 
+def engine_side_rate(out: Path, block_s: float = 10.0) -> tuple[int, float]:
+    """The engine's own per-epoch work on a replay output, timed alone (in-process, the store's
+    reading excluded): errors against the reference, the statistics and the LocationFix messages
+    of every /nav/solution epoch, block by block as in the replay. Returns (epochs, seconds)."""
+    from kinsreplay.analysis.errors import ErrorStream
+    from kinsreplay.analysis.stats import StatsAccumulator
+    from kinsreplay.replay.outputs import location_messages
+    from kinsreplay.replay.thinning import Thinner
+    from kinsreplay.store import McapReader
+
+    stream = ErrorStream(1.0, keep_reference=False)
+    acc = StatsAccumulator()
+    loc = Thinner(5.0)
+    n = 0
+    busy = 0.0
+    with McapReader(out) as r:
+        for _t0, _t1, block in r.iter_blocks(["/nav/solution", "/reference"], block_s=block_s):
+            sol = block["/nav/solution"]
+            t0 = time.perf_counter()
+            stream.push_reference(block["/reference"])
+            acc.push(stream.push_solution(sol)[1])
+            location_messages(sol[loc.mask(sol["time_s"])])
+            busy += time.perf_counter() - t0
+            n += len(sol)
+        t0 = time.perf_counter()
+        acc.push(stream.finish()[1])
+        acc.errors()
+        busy += time.perf_counter() - t0
+    return n, busy
+
+
 def _same_outputs(a: Path, b: Path) -> bool:
     from kinsreplay.store import McapReader
 
@@ -124,6 +157,9 @@ def main() -> None:
               f"{base['imu_samples'] / base['cpu_s']:,.0f} per CPU second (target >= 500,000); "
               f"peak RSS {base['peak_rss_bytes'] / 1e6:.0f} MB; "
               f"horizontal p95 {base['horizontal_p95_m']:.2f} m")
+        n_side, busy = engine_side_rate(tmp / "a.mcap")
+        print(f"engine side alone (errors + statistics + LocationFix of {n_side} epochs, in-process, store "
+              f"reads excluded): {busy:.2f} s = {n_side / busy:,.0f} epochs/s")
         again = replay_child(rec, tmp / "b.mcap")
         print(f"deterministic (/nav/solution, /nav/error byte-identical over two runs): "
               f"{_same_outputs(tmp / 'a.mcap', tmp / 'b.mcap')}  (second run {again['wall_s']:.2f} s wall, "
