@@ -411,7 +411,7 @@ class McapWriter:
         ch.copy_target = True
         return ch
 
-    def copy_channels(self, reader: Any, topics: Iterable[str]) -> None:
+    def copy_channels(self, reader: Any, topics: Iterable[str], verbatim: bool = True) -> None:
         """Copy whole channels from an open :class:`~kinsreplay.store.McapReader`, chunk by
         chunk (bounded memory), keeping their schemas, log times and message bytes.
 
@@ -420,7 +420,9 @@ class McapWriter:
         and no schema or channel records, is copied as it is in the file: compressed bytes,
         message index records; nothing decompressed.  Other chunks are decoded and their
         messages written again with the same bytes (fixed-layout messages re-encoded, any
-        other payload as it was).  Damaged chunks that the reader skips when recovering are left out.
+        other payload as it was).  ``verbatim=False`` decodes every chunk (to recompress the
+        channels at this writer's settings).  Damaged chunks that the reader skips when
+        recovering are left out.
         """
         plan: dict[int, _Channel] = {}
         for topic in topics:
@@ -432,11 +434,11 @@ class McapWriter:
             plan[reader._channel_for(topic).id] = ch
         for ch in plan.values():
             ch.copy_target = False
-        same_ids = frozenset(cid for cid, ch in plan.items() if ch.id == cid)
+        same_ids = frozenset(cid for cid, ch in plan.items() if ch.id == cid and verbatim)
         for i in reader._chunk_order(set(plan)):
             c = reader._chunks[i]
-            verbatim = not c.raw and same_ids
-            if verbatim and reader._plain_chunks and c.channels is not None and c.channels <= same_ids:
+            as_is = bool(not c.raw and same_ids)
+            if as_is and reader._plain_chunks and c.channels is not None and c.channels <= same_ids:
                 if self._copy_chunk(reader, c, plan, None):
                     continue
             cm = reader._load(i)
@@ -446,7 +448,7 @@ class McapWriter:
             if not chans:
                 continue
             plain = not cm.definitions and chans <= same_ids
-            if verbatim and plain and self._copy_chunk(reader, c, plan, cm):
+            if as_is and plain and self._copy_chunk(reader, c, plan, cm):
                 continue
             for cid in sorted(chans & set(plan)):
                 ch = plan[cid]
