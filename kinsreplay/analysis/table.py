@@ -25,6 +25,9 @@ def _fmt(x: Any, digits: int = 4) -> str:
 def stats_tables(stats: dict[str, Any]) -> list[Table]:
     """The error table, the outage table (if any) and a one-line run summary table."""
     title = f"{stats.get('mode')} ({stats.get('estimator') or '-'}), {stats.get('duration_s', 0.0):.1f} s"
+    window = float(stats.get("stats_from_s") or 0.0)
+    if window > 0:
+        title += f", statistics from {window:g} s"
     err = Table(title=f"Errors against the reference — {title}")
     err.add_column("channel")
     for f in _FIGURES:
