@@ -74,6 +74,7 @@ def test_stats_file_reproduces_and_overrides(runs: dict) -> None:
     s = _run("stats", str(path), "--json")
     assert s.returncode == 0, s.stderr
     assert json.loads(s.stdout) == stats                          # the window comes from the metadata
+    assert "statistics from 60 s" in _run("stats", str(path)).stdout          # the table says so
     s0 = _run("stats", str(path), "--json", "--stats-from", "0")
     again = json.loads(s0.stdout)
     all_stats = runs["all"][1]
