@@ -12,8 +12,8 @@ sensor errors of sensors.toml, errors against /truth).  Figures printed:
   fields (diagonal approximation), sampled every 10 s, against its 95 % chi-square bounds (the
   bounds assume independent samples; the GNSS error is correlated over 100 s, so a single run
   scatters more than they say); runs: the defaults (vehicle "auto" = ground here: NHC on), the
-  same as an "air" vehicle (no NHC), and the previous defaults (no GNSS error states, no
-  position noise, no mounting term) for comparison;
+  same as an "air" vehicle (no NHC), the GNSS-error-state alternative and the previous defaults
+  (no consider terms in the reported sigmas) for comparison;
 * one 60 s GNSS outage while moving: max horizontal error and max roll/pitch/heading error in
   the outage, position and attitude recovery times (DESIGN.md definition) for paper, full,
   full as an "air" vehicle (no NHC), full + smoother (targets <= 3 m forward, <= 1 m smoothed,
@@ -96,11 +96,12 @@ def main() -> None:
     t_eval = init.time_s + 300.0
 
     print("\nGNSS throughout (after the first 300 s; attitude while moving):")
-    previous = {"ins_gnss": {"estimate_gnss_bias": False, "position_psd_m2ps": 0.0,
-                             "imu_body_misalignment_mrad": 0.0}}
+    previous = {"ins_gnss": {"consider_gnss_correlated_error": False, "imu_body_misalignment_mrad": 0.0}}
+    gnss_states = {"ins_gnss": {"estimate_gnss_bias": True, "position_psd_m2ps": 0.001}}
     for label, over in (("full (default; auto: ground, NHC)", {"ins_gnss": {}}),
                         ("full, vehicle air (no NHC)", {"ins_gnss": {"vehicle": "air"}}),
-                        ("full, previous defaults (NHC)", previous)):
+                        ("full, GNSS error states + position PSD 0.001 (NHC)", gnss_states),
+                        ("full, no consider terms = previous defaults (NHC)", previous)):
         cfg = copy.deepcopy(config)
         cfg["ins_gnss"].update(over["ins_gnss"])
         cfg["sensors"]["gyro"].update(over.get("gyro", {}))
@@ -137,7 +138,9 @@ def main() -> None:
     a, d = init.time_s + args.outage_at, 60.0
     print(f"\n60 s GNSS outage from t = {a:.0f} s (true speed there {np.interp(a, e.t, e.speed):.1f} m/s):")
     cases = [("paper", "paper", False, {}), ("full, air (no NHC)", "full", False, {"vehicle": "air"}),
-             ("full (NHC)", "full", False, {}), ("full, air, smooth", "full", True, {"vehicle": "air"}),
+             ("full (NHC)", "full", False, {}),
+             ("full (NHC), GNSS states", "full", False, gnss_states["ins_gnss"]),
+             ("full, air, smooth", "full", True, {"vehicle": "air"}),
              ("full (NHC), smooth", "full", True, {})]
     for label, est, smooth, over in cases:
         cfg = copy.deepcopy(config)
@@ -147,7 +150,7 @@ def main() -> None:
         if smooth:
             s = fc.smoothed(m, s)
         o = _outage(fc.errors(s, truth), a, d)
-        print(f"  {label:20s} max horizontal {o['max_h']:8.2f} m; max roll {o['max_roll']:.3f} pitch "
+        print(f"  {label:24s} max horizontal {o['max_h']:8.2f} m; max roll {o['max_roll']:.3f} pitch "
               f"{o['max_pitch']:.3f} heading {o['max_heading']:.3f} deg; "
               f"recovery position {o['pos_rec']:.2f} s, attitude {o['att_rec']:.2f} s")
 
