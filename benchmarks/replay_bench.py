@@ -1,6 +1,7 @@
 """End-to-end replay benchmark: ``replay --mode ins-gnss`` on simulated 200 Hz drives.
 
-Run as ``.venv/bin/python -m benchmarks.replay_bench [--hours H] [--long-hours L] [--quick]``.
+Run as ``.venv/bin/python -m benchmarks.replay_bench [--hours H] [--long-hours L] [--quick]``,
+or ``... --airdata [FILE]`` for the air data figure alone.
 
 Data: the simulator's drive scenario (``kinsreplay.sim.recording.simulate("drive")``: the
 KINS sensor set, IMU at 200 Hz, GNSS 10 Hz, air and magnetometer 50 Hz, reference 10 Hz, truth
@@ -17,7 +18,11 @@ Figures printed:
   for L hours (target: within 1.5x);
 * determinism: two runs give byte-identical /nav/solution and /nav/error;
 * the engine's own per-epoch work alone (errors, statistics, LocationFix messages), timed
-  in-process on the output without the store's reads.
+  in-process on the output without the store's reads;
+* ``--airdata``: the air data vertical speed error against ``/truth`` (2σ, p95, max; m/s) on
+  ``samples/flight.mcap`` (the shipped aerobatic flight) in every mode, with the solution's
+  vertical acceleration aiding the loop (default) and without (``replay.airdata_inertial =
+  false``, pressure only).
 Each replay runs once after a warm-up run (numba caches compiled) on a 2-core machine shared
 with other work, so the figures carry that noise.
 """
@@ -127,6 +132,36 @@ def engine_side_rate(out: Path, block_s: float = 10.0) -> tuple[int, float]:
     return n, busy
 
 
+def vz_errors(out: Path) -> tuple[float, float, float]:
+    """(2σ, p95 |e|, max |e|) of /nav/airdata vz against /truth (interpolated), m/s."""
+    from kinsreplay.store import McapReader
+
+    with McapReader(out) as r:
+        ad, truth = r.read("/nav/airdata"), r.read("/truth")
+    t = ad["time_s"]
+    ok = np.isfinite(ad["vz_mps"]) & (t >= truth["time_s"][0]) & (t <= truth["time_s"][-1])
+    e = ad["vz_mps"][ok] + np.interp(t[ok], truth["time_s"], truth["vd_mps"])
+    return 2.0 * float(np.std(e)), float(np.percentile(np.abs(e), 95)), float(np.max(np.abs(e)))
+
+
+def airdata_figures(sample: Path) -> None:
+    """Print the vertical speed error with and without the inertial aiding, every mode."""
+    from kinsreplay.replay.engine import run_replay
+    from kinsreplay.replay.options import MODES, ReplayOptions
+
+    print(f"data: {sample} (/air 50 Hz, /truth); vz error = /nav/airdata vz + truth vd")
+    with tempfile.TemporaryDirectory(prefix="kins-bench-") as tmpd:
+        off = Path(tmpd) / "off.toml"
+        off.write_text("[replay]\nairdata_inertial = false\n")
+        for label, cfg in (("pressure only", off), ("inertially aided", None)):
+            for mode in MODES:
+                out = Path(tmpd) / f"{mode}.mcap"
+                run_replay(sample, out, ReplayOptions(mode=mode, quiet=True, config_path=cfg))
+                two_sigma, p95, mx = vz_errors(out)
+                print(f"  {label:17s} {mode:14s} vz error 2σ {two_sigma:.3f} m/s, p95 {p95:.3f}, "
+                      f"max {mx:.3f}")
+
+
 def _same_outputs(a: Path, b: Path) -> bool:
     from kinsreplay.store import McapReader
 
@@ -140,7 +175,12 @@ def main() -> None:
     ap.add_argument("--hours", type=float, default=1.0, help="length of the throughput recording, h")
     ap.add_argument("--long-hours", type=float, default=10.0, help="length of the memory comparison, h")
     ap.add_argument("--quick", action="store_true", help="0.1 h and 0.3 h instead (a smoke run)")
+    ap.add_argument("--airdata", nargs="?", const="samples/flight.mcap", default=None, metavar="FILE",
+                    help="only the air data vertical speed figure (default samples/flight.mcap)")
     a = ap.parse_args()
+    if a.airdata:
+        airdata_figures(Path(a.airdata))
+        return
     hours, long_hours = (0.1, 0.3) if a.quick else (a.hours, a.long_hours)
     with tempfile.TemporaryDirectory(prefix="kins-bench-") as tmpd:
         tmp = Path(tmpd)
