@@ -9,8 +9,8 @@ every ``smoother_store_interval_s`` (so outages are bridged by stored epochs too
 ``t_j``, the transition ``Phi_j`` from epoch j-1 (after feedback) to epoch j, the prior
 covariance ``P_j^-``, the posterior ``P_j^+`` and the update ``x_j`` (the error of the forward
 trajectory just before feedback; zero where nothing was measured).  That is
-``3 * 21^2 + 22`` float64 = 10.8 kB per epoch (21 error states); a 1-hour recording with
-10 Hz GNSS has about 36 000 epochs = **389 MB** on disk, written block by block to temporary
+``3 * 23^2 + 24`` float64 = 12.9 kB per epoch (23 error states); a 1-hour recording with
+10 Hz GNSS has about 36 000 epochs = **463 MB** on disk, written block by block to temporary
 ``.npy`` files, so the RAM held by the smoother is one block's share (about 1.1 MB per second
 of recording at 10 Hz) during the forward pass and during the backward pass.
 
@@ -25,8 +25,8 @@ trajectory *after* the feedback at j (its value just before is ``s_j + x_j``)::
 The smoothed solution at a forward solution epoch t between stored epochs j and j+1
 (:meth:`RtsSmoother.apply`) corrects the forward record by the error interpolated linearly in
 time between ``s_j`` (at t_j) and ``s_{j+1} + x_{j+1}`` (at t_{j+1}); its 1-sigma fields are
-interpolated from ``Ps`` likewise.  Kept in RAM per epoch after the backward pass: 2 x 21 errors
-and 22 variances (0.5 kB; 18 MB for the hour).
+interpolated from ``Ps`` likewise.  Kept in RAM per epoch after the backward pass: 2 x 23 errors
+and 24 variances (0.6 kB; 20 MB for the hour).
 """
 
 from __future__ import annotations
@@ -54,7 +54,7 @@ def _backward_kernel(phi: np.ndarray, pm: np.ndarray, pp: np.ndarray, x: np.ndar
 
     ``s_next``/``ps_next`` (in place) carry the smoothed error and covariance of the epoch after
     the block (``have_next`` False at the very end); ``phi_next``, ``pm_next``, ``x_next`` are
-    that epoch's stored transition, prior and update.  Writes ``s_out`` (J, 21) and
+    that epoch's stored transition, prior and update.  Writes ``s_out`` (J, N_STATES) and
     ``var_out`` (J, 16) for the block's epochs.
     """
     J = phi.shape[0]
