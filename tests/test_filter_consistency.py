@@ -117,6 +117,7 @@ def test_vehicle_resolution_rules() -> None:
     assert resolve_vehicle("auto", {"simulation": {"scenario": "static"}})[0] == "ground"
     assert resolve_vehicle("auto", {"simulation": {"scenario": "flight"}})[0] == "air"
     assert resolve_vehicle("auto", {"recording": {"source": "x"}}) == (None, "auto: undecided")
+    assert resolve_vehicle("auto", {"ulog": {"file": "a.ulg"}}, {channels.AIR: air})[0] == "air"
     assert resolve_vehicle("auto", None, {channels.GNSS: air[:0]})[0] == "ground"       # no /air
     assert resolve_vehicle("auto", None, {channels.AIR: air})[0] == "ground"            # no pitot
     assert resolve_vehicle("auto", None, {channels.AIR: air[:0]})[0] is None            # wait

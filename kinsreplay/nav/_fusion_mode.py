@@ -55,7 +55,8 @@ def resolve_vehicle(setting: str, metadata: dict[str, dict[str, str]] | None = N
     decided; ``(None, ...)`` when ``"auto"`` cannot decide yet (no metadata and no block seen).
 
     ``"auto"``: the recording's ``simulation`` metadata record names the scenario (``drive`` and
-    ``static`` are ground vehicles, ``flight`` an aircraft); otherwise the first block's aids:
+    ``static`` are ground vehicles, ``flight`` an aircraft); a ``ulog`` record (imported PX4
+    flight log: a drone or aircraft, which may move sideways) is air; otherwise the first block's aids:
     no ``/air`` channel, or ``/air`` without a total (pitot) pressure, is a ground vehicle (an
     aircraft has a pitot-static system), ``/air`` with total pressures an aircraft.
     """
@@ -68,6 +69,8 @@ def resolve_vehicle(setting: str, metadata: dict[str, dict[str, str]] | None = N
         return "ground", f"auto: simulated scenario '{scenario}'"
     if scenario == "flight":
         return "air", "auto: simulated scenario 'flight'"
+    if "ulog" in (metadata or {}):
+        return "air", "auto: PX4 ULog recording"
     if aids is None:
         return None, "auto: undecided"
     air = aids.get(channels.AIR)
