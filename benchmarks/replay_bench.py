@@ -225,6 +225,12 @@ def main() -> None:
               f"(target <= 1.5); "
               f"{long_hours:g} h at {long['imu_samples'] / long['wall_s']:,.0f} samples/s wall, "
               f"{long['imu_samples'] / long['cpu_s']:,.0f} per CPU second")
+        d_n = long["imu_samples"] - base["imu_samples"]
+        d_cpu = long["cpu_s"] - base["cpu_s"]
+        if d_n > 0 and d_cpu > 0:
+            print(f"marginal rate ({long_hours:g} h minus {hours:g} h): {d_n / d_cpu:,.0f} samples per CPU "
+                  f"second; fixed start-up (imports, numba cache loads, alignment) ≈ "
+                  f"{base['cpu_s'] - base['imu_samples'] * d_cpu / d_n:.1f} s CPU")
 
 
 if __name__ == "__main__":
