@@ -78,8 +78,13 @@ META_RUN = "kinsreplay.replay"
 META_CONFIG = "kinsreplay.config"
 
 
-def make_mode(options: ReplayOptions, config: dict[str, Any], initial: InitialState) -> NavigationMode:
-    """The navigation mode object for ``options.mode``."""
+def make_mode(options: ReplayOptions, config: dict[str, Any], initial: InitialState,
+              metadata: dict[str, dict[str, str]] | None = None) -> NavigationMode:
+    """The navigation mode object for ``options.mode``.
+
+    ``metadata`` (the input recording's MCAP metadata) lets the INS/GNSS filter tell a ground
+    vehicle from an air vehicle (``ins_gnss.vehicle = "auto"``: simulator scenario, PX4 log).
+    """
     if options.mode == "autonomous":
         from kinsreplay.nav.autonomous import AutonomousMode
 
@@ -90,7 +95,7 @@ def make_mode(options: ReplayOptions, config: dict[str, Any], initial: InitialSt
         return BaroInertialMode(config, initial)
     from kinsreplay.nav.ins_gnss import InsGnssMode
 
-    return InsGnssMode(config, initial, estimator=options.estimator, smooth=options.smooth)
+    return InsGnssMode(config, initial, estimator=options.estimator, smooth=options.smooth, metadata=metadata)
 
 
 def resolve_reference(against: str | None, topics: dict[str, Any]) -> str | None:
@@ -321,7 +326,8 @@ def run_replay(input_path: str | Path, output_path: str | Path, options: ReplayO
 
         align_comp = _compensator(options)
         initial, events = _initialise_with(reader, input_path, topics, options.mode, config, align_comp)
-        mode = factory(options, config, initial)
+        mode = (make_mode(options, config, initial, reader.metadata()) if factory is make_mode
+                else factory(options, config, initial))
         events += [(initial.time_s, "note", n) for n in outage_notes]
         for start, dur in outages:
             events.append((start, "outage_start", f"GNSS withheld for {dur:g} s"))
