@@ -14,6 +14,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
 
 from kinsreplay.channels import empty_records, message_class
 from kinsreplay.errors import KinsError
@@ -287,3 +289,90 @@ def test_data_end_crc_covers_the_data_section(tmp_path: Path) -> None:
     assert data[data_end] == 0x0F
     (crc,) = struct.unpack_from("<I", data, data_end + 9)
     assert crc == zlib.crc32(data[:data_end])
+
+
+# bulk foxglove.LocationFix ------------------------------------------------------------------
+
+
+def _fix_dicts(t, lat, lon, alt, cov, ctype, frame="wgs84"):
+    sec = np.floor(t)
+    nanos = np.minimum(np.round((t - sec) * 1e9), 999_999_999)
+    out = []
+    for i in range(len(t)):
+        d = {"timestamp": {"seconds": int(sec[i]), "nanos": int(nanos[i])}, "frame_id": frame,
+             "latitude": float(lat[i]), "longitude": float(lon[i]), "altitude": float(alt[i]),
+             "position_covariance_type": int(ctype[i])}
+        if cov is not None:
+            d["position_covariance"] = [float(x) for x in cov[i]]
+        out.append(d)
+    return out
+
+
+special = st.sampled_from([0.0, -0.0, float("nan"), float("inf"), 1e-300, 55.75, -37.6])
+coords = st.one_of(special, st.floats(allow_nan=True, allow_infinity=True, width=64))
+
+
+@given(
+    rows=st.lists(
+        st.tuples(
+            st.one_of(st.sampled_from([0.0, 1.0, 0.5, 1e-9, 2**33 + 0.25, 3599.9999999996]),
+                      st.floats(0, 1e10)),
+            coords, coords, coords,
+            st.lists(coords, min_size=9, max_size=9),
+            st.integers(0, 3),
+        ),
+        min_size=1,
+        max_size=12,
+    ),
+    with_cov=st.booleans(),
+    frame=st.sampled_from(["wgs84", "", "map"]),
+)
+def test_location_fix_encoder_equals_protobuf_serializer(rows, with_cov, frame) -> None:
+    """The bulk encoder's bytes equal the protobuf library's serialization of the same messages
+    (default-valued fields left out, -0.0 and NaN kept, timestamps split and varint-coded)."""
+    from kinsreplay.store._location_fix import encode_location_fixes
+
+    t = np.array([r[0] for r in rows])
+    lat, lon, alt = (np.array([r[k] for r in rows]) for k in (1, 2, 3))
+    cov = np.array([r[4] for r in rows]) if with_cov else None
+    ctype = np.array([r[5] for r in rows])
+    data, offsets = encode_location_fixes(t, lat, lon, alt, cov, ctype, frame)
+    cls = message_class("foxglove.LocationFix")
+    expected = [cls(**d).SerializeToString() for d in _fix_dicts(t, lat, lon, alt, cov, ctype, frame)]
+    got = [data[offsets[i] : offsets[i + 1]].tobytes() for i in range(len(rows))]
+    assert got == expected
+
+
+def test_write_location_fixes_same_file_content_as_write_messages(tmp_path: Path) -> None:
+    """Columns through write_location_fixes and the equivalent dicts through write_messages give
+    the same messages (bytes and log times, mcap library reader); bad columns are refused."""
+    rng = np.random.default_rng(2)
+    n = 700
+    t = np.arange(n) * 0.2 + 0.01
+    lat, lon, alt = 55.0 + rng.normal(size=n), 37.0 + rng.normal(size=n), rng.normal(100, 5, size=n)
+    cov = np.zeros((n, 9))
+    cov[:, 0], cov[:, 4], cov[:, 8] = rng.uniform(0, 4, size=(3, n))
+    ctype = np.where(np.arange(n) % 7 == 0, 0, 2)
+    a, b = tmp_path / "a.mcap", tmp_path / "b.mcap"
+    with McapWriter(a, chunk_size=8192) as w:
+        for s in range(0, n, 50):
+            w.write_location_fixes("/nav/location", t[s : s + 50], lat[s : s + 50], lon[s : s + 50],
+                                   alt[s : s + 50], cov[s : s + 50], ctype[s : s + 50])
+        with pytest.raises(KinsError, match="covariance must have shape"):
+            w.write_location_fixes("/nav/location", t[:2], lat[:2], lon[:2], alt[:2], cov[:1])
+        with pytest.raises(KinsError, match="covariance_type"):
+            w.write_location_fixes("/nav/location", t[:2], lat[:2], lon[:2], alt[:2], None, [0, 7])
+        with pytest.raises(KinsError, match="times must be finite"):
+            w.write_location_fixes("/nav/location", [-1.0], [0.0], [0.0], [0.0])
+        w.write_records("/imu", imu_records(10))
+        with pytest.raises(KinsError, match="not foxglove.LocationFix"):
+            w.write_location_fixes("/imu", [1.0], [0.0], [0.0], [0.0])
+    with McapWriter(b, chunk_size=8192) as w:
+        w.write_messages("/nav/location", _fix_dicts(t, lat, lon, alt, cov, ctype), t)
+        w.write_records("/imu", imu_records(10))
+    la, lb = library_messages(a), library_messages(b)
+    assert [(x, d) for x, d, _ in la["/nav/location"]] == [(x, d) for x, d, _ in lb["/nav/location"]]
+    assert len(la["/nav/location"]) == n
+    with McapReader(a) as r:
+        msgs = r.read_messages("/nav/location")
+    assert msgs[3]["latitude"] == lat[3] and msgs[3]["position_covariance"][4] == cov[3, 4]

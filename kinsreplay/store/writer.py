@@ -377,6 +377,67 @@ class McapWriter:
             payloads.append(msg.SerializeToString())
         self._append_raw(ch, log_times_ns(t).tolist(), payloads)
 
+    def write_location_fixes(
+        self,
+        topic: str,
+        time_s: Any,
+        latitude_deg: Any,
+        longitude_deg: Any,
+        altitude_m: Any,
+        covariance: Any = None,
+        covariance_type: Any = None,
+        frame_id: str = "wgs84",
+    ) -> None:
+        """Append ``foxglove.LocationFix`` messages to ``topic`` from columns, in bulk (the
+        same bytes as ``write_messages`` with the equivalent dicts, without building them).
+
+        Args:
+            topic: channel, e.g. ``"/nav/location"`` (schema ``foxglove.LocationFix``).
+            time_s: (N,) s >= 0: the log time and the message ``timestamp``.
+            latitude_deg, longitude_deg: (N,) WGS-84 degrees; altitude_m: (N,) metres above
+                the ellipsoid.
+            covariance: (N, 9) position covariance, m², ENU, row-major, or None (left out).
+            covariance_type: (N,) 0 unknown, 1 approximated, 2 diagonal known, 3 known
+                (default 0).
+            frame_id: the messages' frame.
+        """
+        from kinsreplay.store._location_fix import encode_location_fixes
+
+        ch = self._channel(topic, "foxglove.LocationFix")
+        if ch.schema_name != "foxglove.LocationFix":
+            raise KinsError(f"{topic}: channel has schema {ch.schema_name}, not foxglove.LocationFix")
+        t = np.asarray(time_s, dtype=np.float64).reshape(-1)
+        n = len(t)
+        t = check_times(topic, t, n)
+        cols = {}
+        for name, v in (("latitude_deg", latitude_deg), ("longitude_deg", longitude_deg),
+                        ("altitude_m", altitude_m)):
+            a = np.asarray(v, dtype=np.float64).reshape(-1)
+            if len(a) != n:
+                raise KinsError(f"{topic}: {name} has {len(a)} values, time_s has {n}")
+            cols[name] = a
+        cov = None
+        if covariance is not None:
+            cov = np.asarray(covariance, dtype=np.float64)
+            if cov.shape != (n, 9):
+                raise KinsError(f"{topic}: covariance must have shape ({n}, 9), got {cov.shape}")
+        ctype = np.zeros(n, dtype=np.int64) if covariance_type is None else np.asarray(covariance_type)
+        bad_type = ctype.shape != (n,) or ctype.dtype.kind not in "iub"
+        if bad_type or (n and (ctype.min() < 0 or ctype.max() > 3)):
+            raise KinsError(f"{topic}: covariance_type must be {n} integers in 0..3")
+        if n == 0:
+            return
+        try:
+            data, offsets = encode_location_fixes(
+                t, cols["latitude_deg"], cols["longitude_deg"], cols["altitude_m"], cov, ctype, frame_id
+            )
+        except ValueError as exc:
+            raise KinsError(f"{topic}: {exc}") from None
+        raw = data.tobytes()
+        bounds = offsets.tolist()
+        payloads = [raw[bounds[i] : bounds[i + 1]] for i in range(n)]
+        self._append_raw(ch, log_times_ns(t).tolist(), payloads)
+
     def add_metadata(self, name: str, values: Mapping[str, str]) -> None:
         """Write a metadata record ``name`` with string keys and values."""
         bad = [k for k, v in values.items() if not isinstance(k, str) or not isinstance(v, str)]
