@@ -636,7 +636,7 @@ class McapReader:
         if self._counts is not None:
             counts = {cid: self._counts.get(cid, counts.get(cid, 0)) for cid in counts}
         info: dict[str, ChannelInfo] = {}
-        for cid, ch in sorted(self.channels.items()):
+        for cid, ch in self.channels.items():  # file order: the order the channels were created
             s = self.schemas.get(ch.schema_id)
             n = counts.get(cid, 0)
             info[ch.topic] = ChannelInfo(
