@@ -376,3 +376,21 @@ def test_write_location_fixes_same_file_content_as_write_messages(tmp_path: Path
     with McapReader(a) as r:
         msgs = r.read_messages("/nav/location")
     assert msgs[3]["latitude"] == lat[3] and msgs[3]["position_covariance"][4] == cov[3, 4]
+
+
+def test_channel_id_collisions_probe_to_the_next_free_id(tmp_path: Path, source) -> None:
+    """A topic whose name-derived id is taken gets the next free one; reserving a written
+    channel is refused."""
+    import zlib
+
+    src, _, _ = source
+    want = zlib.crc32(b"/gnss") % 0xFFFF + 1
+    path = tmp_path / "ids.mcap"
+    with McapWriter(path) as w:
+        w._channel("/imu", "kins.Imu", channel_id=want)
+        w.write_records("/gnss", gnss_records(3))
+        with McapReader(src) as r, pytest.raises(KinsError, match="cannot reserve"):
+            w.reserve_channels(r, ["/gnss"])
+    with McapReader(path) as r:
+        assert r._channel_for("/imu").id == want and r._channel_for("/gnss").id == want % 0xFFFF + 1
+        assert len(r.read("/gnss")) == 3
