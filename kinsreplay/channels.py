@@ -9,7 +9,7 @@ for ``kins.ReplayEvent``) have no fixed layout and are read and written as Pytho
 
 from __future__ import annotations
 
-from functools import lru_cache
+from functools import cache
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:
@@ -87,7 +87,7 @@ def descriptor(schema_name: str) -> Descriptor:
     return message_class(schema_name).DESCRIPTOR
 
 
-@lru_cache(maxsize=None)
+@cache
 def record_dtype(schema_name: str) -> np.dtype | None:
     """Numpy structured dtype of a fixed-layout schema, or None if it has no fixed layout.
 

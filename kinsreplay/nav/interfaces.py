@@ -36,7 +36,8 @@ class InitialState:
     gyro_bias_rps: np.ndarray        # (3,) start-up gyro zero signal b0 written off, rad/s, FRD
     method: str
     stationary: bool = True          # whether the alignment interval was in fact still
-    att_std_rad: np.ndarray = field(default_factory=lambda: np.full(3, np.nan))  # roll, pitch, heading 1-sigma
+    #: roll, pitch, heading 1-sigma, rad
+    att_std_rad: np.ndarray = field(default_factory=lambda: np.full(3, np.nan))
     notes: list[str] = field(default_factory=list)
     declination_rad: float = float("nan")  # magnetic declination used by the alignment (east +), rad
 
