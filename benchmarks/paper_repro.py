@@ -146,23 +146,36 @@ def section_airdata(quick: bool, seeds: int) -> list[dict[str, Any]]:
             row("vz_2sigma", "vertical speed error (2 sigma)", "m/s", "<= 0.4", _ms(vz), None, note)]
 
 
+def _per_seed(frame: Any, col: str, absolute: bool) -> Any:
+    """A column indexed by seed (absolute values for signed means)."""
+    v = frame.set_index("seed")[col]
+    return v.abs() if absolute else v
+
+
 def section_baro(params: dict, seeds: int, workers: int, work: Path) -> list[dict[str, Any]]:
     """Baro-inertial KF vs relay correction on a maneuvering flight: ratios of mean and STD."""
-    frame = batch(f"sim:flight:{params['flight_s']:g}", "autonomous,baro-inertial", seeds, workers, work,
-                  "baro")
-    relay, kf = _variant(frame, "autonomous"), _variant(frame, "baro-inertial")
+    rec = f"sim:flight:{params['flight_s']:g}"
+    frame = batch(rec, "autonomous,baro-inertial", seeds, workers, work, "baro")
+    # best: the same flights (same seeds, so the same sensor errors) with the wind estimated
+    wind_cfg = work / "baro-wind.toml"
+    wind_cfg.write_text("[baro_inertial]\nestimate_wind = true\n")
+    wind = batch(rec, "baro-inertial", seeds, workers, work, "baro_wind", ["--config", str(wind_cfg)])
+    relay, kf, kf_wind = (_variant(frame, "autonomous"), _variant(frame, "baro-inertial"),
+                          _variant(wind, "baro-inertial"))
     rows = []
     for ch in ("roll", "pitch"):
         for stat, label in (("mean", "mean"), ("std", "STD")):
             col = f"{ch}_deg_{stat}"
-            r = np.abs(relay[col].to_numpy()) if stat == "mean" else relay[col].to_numpy()
-            k = np.abs(kf[col].to_numpy()) if stat == "mean" else kf[col].to_numpy()
-            m = min(len(r), len(k))
-            ratio = r[:m] / np.maximum(k[:m], 1e-9)
+            r, k, kw = (_per_seed(f, col, stat == "mean") for f in (relay, kf, kf_wind))
+            ratio = (r / np.maximum(k, 1e-9)).dropna().to_numpy()
+            ratio_w = (r / np.maximum(kw, 1e-9)).dropna().to_numpy()
             rows.append(row(f"baro_ratio_{ch}_{stat}", f"relay / baro-inertial KF, {ch} {label} (|x|)", "x",
-                            "2.3-6.3 (mean), 2.5-6.5 (STD)", _ms(ratio), None,
-                            f"simulated maneuvering flight, {params['flight_s']:g} s; per-seed ratio; "
-                            f"relay {ch} {label} {_ms(r)['mean']:.3g} deg, KF {_ms(k)['mean']:.3g} deg"))
+                            "2.3-6.3 (mean), 2.5-6.5 (STD)", _ms(ratio), _ms(ratio_w),
+                            f"simulated maneuvering flight (8 m/s wind, turbulence), "
+                            f"{params['flight_s']:g} s, "
+                            f"per-seed ratio; best = KF with wind states (baro_inertial.estimate_wind); "
+                            f"relay {ch} {label} {_ms(r)['mean']:.3g} deg, KF {_ms(k)['mean']:.3g} deg, "
+                            f"KF+wind {_ms(kw)['mean']:.3g} deg"))
     return rows
 
 
@@ -329,6 +342,8 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     ap.add_argument("--sections", default="gyro,airdata,baro,ins_gnss,throughput")
     ap.add_argument("--out-dir", type=Path, default=RESULTS)
     ap.add_argument("--update-readme", action="store_true")
+    ap.add_argument("--merge", action="store_true",
+                    help="keep the rows of sections not run from the existing results JSON")
     args = ap.parse_args(argv)
     _QUICK = args.quick
     params = QUICK if args.quick else FULL
@@ -356,9 +371,15 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
             else:
                 raise SystemExit(f"unknown section {name!r}")
             print(f"[{name}] {time.perf_counter() - ts:.0f} s", flush=True)
+    stem = "paper-quick" if args.quick else "paper"
+    previous = args.out_dir / f"{stem}.json"
+    if args.merge and previous.exists():
+        # a partial re-run replaces its own rows and keeps the others, in the suite's order
+        fresh = {r["key"]: r for r in rows}
+        old_rows = json.loads(previous.read_text())["rows"]
+        rows = [fresh.pop(r["key"], r) for r in old_rows] + list(fresh.values())
     result = {"quick": args.quick, "seeds": seeds, "date": time.strftime("%Y-%m-%d"),
               "wall_s": time.perf_counter() - t0, "params": params, "rows": rows}
-    stem = "paper-quick" if args.quick else "paper"
     (args.out_dir / f"{stem}.json").write_text(json.dumps(result, indent=2, default=float) + "\n")
     md = markdown(result)
     (args.out_dir / f"{stem}.md").write_text(md)
