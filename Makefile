@@ -23,7 +23,7 @@ lint: $(STAMP)
 	$(BIN)/ruff check kinsreplay tests benchmarks
 
 bench: $(STAMP)
-	$(BIN)/python -m benchmarks.run_all
+	$(BIN)/python -m benchmarks.paper_repro
 
 clean:
 	rm -rf $(VENV) .pytest_cache
