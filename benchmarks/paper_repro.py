@@ -169,7 +169,8 @@ def section_baro(params: dict, seeds: int, workers: int, work: Path) -> list[dic
             r, k, kw = (_per_seed(f, col, stat == "mean") for f in (relay, kf, kf_wind))
             ratio = (r / np.maximum(k, 1e-9)).dropna().to_numpy()
             ratio_w = (r / np.maximum(kw, 1e-9)).dropna().to_numpy()
-            rows.append(row(f"baro_ratio_{ch}_{stat}", f"relay / baro-inertial KF, {ch} {label} (|x|)", "x",
+            what = f"relay / baro-inertial KF, {ch} {label}" + (" (of abs. values)" if stat == "mean" else "")
+            rows.append(row(f"baro_ratio_{ch}_{stat}", what, "x",
                             "2.3-6.3 (mean), 2.5-6.5 (STD)", _ms(ratio), _ms(ratio_w),
                             f"simulated maneuvering flight (8 m/s wind, turbulence), "
                             f"{params['flight_s']:g} s, "
