@@ -98,6 +98,29 @@ def _quat_of_rotvec(x: float, y: float, z: float) -> tuple[float, float, float, 
 
 
 @njit(cache=True, inline="always")
+def _qnormalize(w: float, x: float, y: float, z: float) -> tuple[float, float, float, float]:
+    """Unit quaternion with a non-negative scalar part (the sign convention of the state)."""
+    norm = math.sqrt(w * w + x * x + y * y + z * z)
+    if w < 0.0:
+        norm = -norm
+    return w / norm, x / norm, y / norm, z / norm
+
+
+@njit(cache=True, inline="always")
+def _rotvec_of_quat(w: float, x: float, y: float, z: float) -> tuple[float, float, float]:
+    """Rotation vector (rad, angle in [0, pi]) of a unit quaternion; inverse of _quat_of_rotvec."""
+    if w < 0.0:
+        w, x, y, z = -w, -x, -y, -z
+    s = math.sqrt(x * x + y * y + z * z)
+    if s < 1e-8:
+        # angle = 2 atan2(s, w); angle / s = (2 / w) (1 - s^2 / (3 w^2) + ...)
+        k = 2.0 / w * (1.0 - s * s / (3.0 * w * w))
+    else:
+        k = 2.0 * math.atan2(s, w) / s
+    return k * x, k * y, k * z
+
+
+@njit(cache=True, inline="always")
 def _qmul(aw: float, ax: float, ay: float, az: float,
           bw: float, bx: float, by: float, bz: float) -> tuple[float, float, float, float]:
     return (aw * bw - ax * bx - ay * by - az * bz,
@@ -174,13 +197,7 @@ def strapdown_step(state: np.ndarray, dtheta: np.ndarray, dv: np.ndarray,
     nw_, nx_, ny_, nz_ = _quat_of_rotvec(-mn * dt, -me * dt, -md * dt)
     rw, rx, ry, rz = _qmul(qw, qx, qy, qz, bw_, bx_, by_, bz_)
     rw, rx, ry, rz = _qmul(nw_, nx_, ny_, nz_, rw, rx, ry, rz)
-    norm = math.sqrt(rw * rw + rx * rx + ry * ry + rz * rz)
-    if rw < 0.0:
-        norm = -norm
-    state[0] = rw / norm
-    state[1] = rx / norm
-    state[2] = ry / norm
-    state[3] = rz / norm
+    state[0], state[1], state[2], state[3] = _qnormalize(rw, rx, ry, rz)
     state[4] = vn1
     state[5] = ve1
     state[6] = vd1
@@ -249,14 +266,7 @@ def _increments_kernel(t: np.ndarray, q: np.ndarray, v: np.ndarray, lat: np.ndar
         nw_, nx_, ny_, nz_ = _quat_of_rotvec(mn * dt, me * dt, md * dt)  # = q(-zeta)^*
         rw, rx, ry, rz = _qmul(nw_, nx_, ny_, nz_, q[k, 0], q[k, 1], q[k, 2], q[k, 3])
         rw, rx, ry, rz = _qmul(qw0, -qx0, -qy0, -qz0, rw, rx, ry, rz)
-        if rw < 0.0:
-            rw, rx, ry, rz = -rw, -rx, -ry, -rz
-        s = math.sqrt(rx * rx + ry * ry + rz * rz)
-        if s < 1e-8:
-            kk = 2.0 / rw * (1.0 - s * s / (3.0 * rw * rw))
-        else:
-            kk = 2.0 * math.atan2(s, rw) / s
-        fx, fy, fz = kk * rx, kk * ry, kk * rz
+        fx, fy, fz = _rotvec_of_quat(rw, rx, ry, rz)
         # (I + [dtheta_prev x] / 12) dtheta = phi
         m[0, 0] = 1.0
         m[0, 1] = -pz / 12.0

@@ -41,6 +41,8 @@ import math
 import numpy as np
 from numba import njit
 
+from kinsreplay.nav._strapdown_kernels import _rotvec_of_quat
+
 #: body axes: GOST (X fwd, Y up, Z right) -> FRD (x fwd, y right, z down)
 GOST_BODY_TO_FRD: np.ndarray = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, -1.0, 0.0]])
 #: navigation axes: GOST geographic (x north, y up, z east) -> NED
@@ -121,20 +123,8 @@ def quat_from_rotvec(phi: np.ndarray) -> np.ndarray:
 def quat_to_rotvec(q: np.ndarray) -> np.ndarray:
     """Rotation vector (rad, angle in [0, pi]) of the unit quaternion ``q``; inverse of
     :func:`quat_from_rotvec`."""
-    w = q[0]
-    x, y, z = q[1], q[2], q[3]
-    if w < 0.0:
-        w, x, y, z = -w, -x, -y, -z
-    s = math.sqrt(x * x + y * y + z * z)
-    if s < 1e-8:
-        # angle = 2 atan2(s, w); angle / s = (2 / w) (1 - s^2 / (3 w^2) + ...)
-        k = 2.0 / w * (1.0 - s * s / (3.0 * w * w))
-    else:
-        k = 2.0 * math.atan2(s, w) / s
     out = np.empty(3)
-    out[0] = k * x
-    out[1] = k * y
-    out[2] = k * z
+    out[0], out[1], out[2] = _rotvec_of_quat(q[0], q[1], q[2], q[3])
     return out
 
 

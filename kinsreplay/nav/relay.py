@@ -35,7 +35,7 @@ import math
 import numpy as np
 from numba import njit
 
-from kinsreplay.nav._strapdown_kernels import _qmul, _quat_of_rotvec
+from kinsreplay.nav._strapdown_kernels import _qmul, _qnormalize, _quat_of_rotvec
 
 HEADING_LINEAR = 0
 HEADING_RELAY = 1
@@ -58,13 +58,7 @@ def relay_vertical_step(q: np.ndarray, psi_n: float, psi_e: float, rate: float, 
     de = math.copysign(min(step, abs(psi_e)), psi_e)
     cw, cx, cy, cz = _quat_of_rotvec(dn, de, 0.0)
     rw, rx, ry, rz = _qmul(cw, cx, cy, cz, q[0], q[1], q[2], q[3])
-    norm = math.sqrt(rw * rw + rx * rx + ry * ry + rz * rz)
-    if rw < 0.0:
-        norm = -norm
-    q[0] = rw / norm
-    q[1] = rx / norm
-    q[2] = ry / norm
-    q[3] = rz / norm
+    q[0], q[1], q[2], q[3] = _qnormalize(rw, rx, ry, rz)
 
 
 @njit(cache=True)
