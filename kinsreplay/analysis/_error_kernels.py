@@ -1,11 +1,15 @@
-"""Compiled per-sample kernels of :mod:`kinsreplay.analysis.errors` (reference interpolation and
-the velocity / attitude errors); the rules are documented there. Position errors stay in numpy
-(:func:`kinsreplay.analysis.errors.ned_at_origins`, through the earth module's ECEF)."""
+"""Compiled per-sample kernels of :mod:`kinsreplay.analysis.errors` (reference interpolation,
+position errors in NED at the reference position through the earth module's ECEF, velocity and
+attitude errors); the rules are documented there."""
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numba import njit
+
+from kinsreplay.nav.earth import ecef_from_geodetic, ned_from_ecef_difference
 
 TWO_PI = 2.0 * np.pi
 
@@ -101,3 +105,34 @@ def motion_errors_kernel(sv: np.ndarray, ra: np.ndarray, out: np.ndarray) -> Non
             out[k, 3], out[k, 4], out[k, 5] = b0, b1, b2
         else:
             out[k, 3], out[k, 4], out[k, 5] = a0, a1, a2
+
+
+@njit(cache=True)
+def ned_at_origins_kernel(lat: np.ndarray, lon: np.ndarray, h: np.ndarray, lat0: np.ndarray,
+                          lon0: np.ndarray, h0: np.ndarray, out: np.ndarray) -> None:
+    """North, east, down (m) of each point (lat, lon, h; rad, rad, m) in the NED frame at its own
+    origin (lat0, lon0, h0) into ``out`` (n, 3): the exact ECEF difference resolved with C_e^n."""
+    for k in range(lat.shape[0]):
+        x, y, z = ecef_from_geodetic(lat[k], lon[k], h[k])
+        x0, y0, z0 = ecef_from_geodetic(lat0[k], lon0[k], h0[k])
+        out[k, 0], out[k, 1], out[k, 2] = ned_from_ecef_difference(x - x0, y - y0, z - z0, lat0[k], lon0[k])
+
+
+@njit(cache=True)
+def position_errors_kernel(lat: np.ndarray, lon: np.ndarray, h: np.ndarray, ra: np.ndarray,
+                           out: np.ndarray) -> None:
+    """Position errors of the solution (lat, lon, h) against the interpolated reference ``ra``
+    (n, 9, :data:`REF_COLUMNS`) into ``out`` (n, 4): north, east, down in NED at the reference
+    position and the horizontal norm (m); NaN where the reference position is not finite."""
+    for k in range(lat.shape[0]):
+        la0, lo0, h0 = ra[k, 0], ra[k, 1], ra[k, 2]
+        if not (math.isfinite(la0) and math.isfinite(lo0) and math.isfinite(h0)):
+            out[k, 0] = out[k, 1] = out[k, 2] = out[k, 3] = np.nan
+            continue
+        x, y, z = ecef_from_geodetic(lat[k], lon[k], h[k])
+        x0, y0, z0 = ecef_from_geodetic(la0, lo0, h0)
+        n, e, d = ned_from_ecef_difference(x - x0, y - y0, z - z0, la0, lo0)
+        out[k, 0] = n
+        out[k, 1] = e
+        out[k, 2] = d
+        out[k, 3] = math.sqrt(n * n + e * e)

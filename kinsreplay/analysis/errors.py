@@ -104,21 +104,17 @@ def ned_at_origins(lat: np.ndarray, lon: np.ndarray, h: np.ndarray, lat0: np.nda
                    h0: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """North, east, down (m) of points (lat, lon, h) each in the NED frame at its own origin.
 
-    Exact: the ECEF difference (WGS-84, :func:`kinsreplay.nav.earth.geodetic_to_ecef`) resolved
+    Exact: the ECEF difference (WGS-84, :func:`kinsreplay.nav.earth.ecef_from_geodetic`) resolved
     in NED at the origin with C_e^n (Groves eq. 2.150), element by element. (The earth module's
     ``geodetic_to_ned`` takes one origin for all points; a reference moves.)
     """
-    from kinsreplay.nav.earth import geodetic_to_ecef
+    from kinsreplay.analysis._error_kernels import ned_at_origins_kernel
 
-    x, y, z = geodetic_to_ecef(lat, lon, h)
-    x0, y0, z0 = geodetic_to_ecef(lat0, lon0, h0)
-    dx, dy, dz = x - x0, y - y0, z - z0
-    sl, cl = np.sin(lat0), np.cos(lat0)
-    so, co = np.sin(lon0), np.cos(lon0)
-    north = -sl * co * dx - sl * so * dy + cl * dz
-    east = -so * dx + co * dy
-    down = -cl * co * dx - cl * so * dy - sl * dz
-    return north, east, down
+    arrs = np.broadcast_arrays(*(np.asarray(a, dtype=np.float64) for a in (lat, lon, h, lat0, lon0, h0)))
+    shape = arrs[0].shape
+    out = np.empty((arrs[0].size, 3))
+    ned_at_origins_kernel(*(np.ascontiguousarray(a).ravel() for a in arrs), out)
+    return out[:, 0].reshape(shape), out[:, 1].reshape(shape), out[:, 2].reshape(shape)
 
 
 def solution_errors(sol: np.ndarray, ref_at: np.ndarray) -> np.ndarray:
@@ -137,26 +133,19 @@ _MOTION = ("vn_mps", "ve_mps", "vd_mps", "roll_rad", "pitch_rad", "heading_rad")
 
 def _errors_from(sol: np.ndarray, ra: np.ndarray) -> np.ndarray:
     """:func:`solution_errors` with the reference as a (n, 9) value array."""
-    from kinsreplay.analysis._error_kernels import motion_errors_kernel
+    from kinsreplay.analysis._error_kernels import motion_errors_kernel, position_errors_kernel
 
     n = len(sol)
     err = empty_records(NAV_ERROR, n)
     err["time_s"] = sol["time_s"]
     if n == 0:
         return err
-    ok = np.isfinite(ra[:, 0]) & np.isfinite(ra[:, 1]) & np.isfinite(ra[:, 2])
-    if ok.all():
-        north, east, down = ned_at_origins(sol["lat_rad"], sol["lon_rad"], sol["alt_m"],
-                                           ra[:, 0], ra[:, 1], ra[:, 2])
-        err["north_m"], err["east_m"], err["down_m"] = north, east, down
-        err["horizontal_m"] = np.hypot(north, east)
-    elif ok.any():
-        north, east, down = ned_at_origins(sol["lat_rad"][ok], sol["lon_rad"][ok], sol["alt_m"][ok],
-                                           ra[ok, 0], ra[ok, 1], ra[ok, 2])
-        err["north_m"][ok] = north
-        err["east_m"][ok] = east
-        err["down_m"][ok] = down
-        err["horizontal_m"] = np.hypot(err["north_m"], err["east_m"])
+    pos = np.empty((n, 4))
+    position_errors_kernel(np.ascontiguousarray(sol["lat_rad"], dtype=np.float64),
+                           np.ascontiguousarray(sol["lon_rad"], dtype=np.float64),
+                           np.ascontiguousarray(sol["alt_m"], dtype=np.float64), ra, pos)
+    for c, name in enumerate(("north_m", "east_m", "down_m", "horizontal_m")):
+        err[name] = pos[:, c]
     motion = np.empty((n, 6), order="F")
     motion_errors_kernel(_columns(sol, _MOTION), ra, motion)
     for c, name in enumerate(_MOTION):

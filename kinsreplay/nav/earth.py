@@ -90,18 +90,43 @@ def omega_en_ned(lat: float, h: float, vn: float, ve: float) -> np.ndarray:
     return out
 
 
+@njit(cache=True, inline="always")
+def ecef_from_geodetic(lat: float, lon: float, h: float) -> tuple[float, float, float]:
+    """Geodetic (rad, rad, m) to ECEF x, y, z (m), one point, numba-callable (Groves eq. 2.112)."""
+    s = math.sin(lat)
+    c = math.cos(lat)
+    r_n = A / math.sqrt(1.0 - E2 * s * s)
+    return (r_n + h) * c * math.cos(lon), (r_n + h) * c * math.sin(lon), (r_n * (1.0 - E2) + h) * s
+
+
+@njit(cache=True, inline="always")
+def ned_from_ecef_difference(dx: float, dy: float, dz: float, lat0: float,
+                             lon0: float) -> tuple[float, float, float]:
+    """An ECEF vector (m) resolved in NED at (lat0, lon0) with C_e^n (Groves eq. 2.150)."""
+    sl, cl = math.sin(lat0), math.cos(lat0)
+    so, co = math.sin(lon0), math.cos(lon0)
+    return (-sl * co * dx - sl * so * dy + cl * dz,
+            -so * dx + co * dy,
+            -cl * co * dx - cl * so * dy - sl * dz)
+
+
+@njit(cache=True)
+def _ecef_many(lat: np.ndarray, lon: np.ndarray, h: np.ndarray) -> np.ndarray:
+    out = np.empty((lat.size, 3))
+    for i in range(lat.size):
+        out[i, 0], out[i, 1], out[i, 2] = ecef_from_geodetic(lat[i], lon[i], h[i])
+    return out
+
+
 def geodetic_to_ecef(lat: np.ndarray | float, lon: np.ndarray | float,
                      h: np.ndarray | float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Geodetic (rad, rad, m) to ECEF x, y, z (m), vectorised (Groves eq. 2.112)."""
-    lat = np.asarray(lat, dtype=float)
-    lon = np.asarray(lon, dtype=float)
-    h = np.asarray(h, dtype=float)
-    s = np.sin(lat)
-    r_n = A / np.sqrt(1.0 - E2 * s * s)
-    x = (r_n + h) * np.cos(lat) * np.cos(lon)
-    y = (r_n + h) * np.cos(lat) * np.sin(lon)
-    z = (r_n * (1.0 - E2) + h) * s
-    return x, y, z
+    """Geodetic (rad, rad, m) to ECEF x, y, z (m): :func:`ecef_from_geodetic` over broadcast arrays."""
+    lat_b, lon_b, h_b = np.broadcast_arrays(np.asarray(lat, dtype=float), np.asarray(lon, dtype=float),
+                                            np.asarray(h, dtype=float))
+    out = _ecef_many(np.ascontiguousarray(lat_b).ravel(), np.ascontiguousarray(lon_b).ravel(),
+                     np.ascontiguousarray(h_b).ravel())
+    shape = lat_b.shape
+    return out[:, 0].reshape(shape), out[:, 1].reshape(shape), out[:, 2].reshape(shape)
 
 
 def ecef_to_geodetic(x: np.ndarray | float, y: np.ndarray | float,

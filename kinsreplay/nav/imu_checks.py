@@ -112,16 +112,19 @@ class ImuChecker:
         t = out["time_s"].astype(float)
 
         finite_t = np.isfinite(t)
-        rep.dropped_bad_time += int(n - finite_t.sum())
-        out, t, index = out[finite_t], t[finite_t], index[finite_t]
+        n_finite = int(finite_t.sum())
+        rep.dropped_bad_time += n - n_finite
+        if n_finite < n:                      # (the usual all-good block is not copied again)
+            out, t, index = out[finite_t], t[finite_t], index[finite_t]
         if out.shape[0] == 0:
             return out
 
         prev_max = np.maximum.accumulate(np.concatenate([[self._last_time], t[:-1]]))
         later = t > prev_max
-        rep.dropped_duplicate += int(np.sum(t == prev_max))
-        rep.dropped_out_of_order += int(np.sum(t < prev_max))
-        out, t, index = out[later], t[later], index[later]
+        if not later.all():
+            rep.dropped_duplicate += int(np.sum(t == prev_max))
+            rep.dropped_out_of_order += int(np.sum(t < prev_max))
+            out, t, index = out[later], t[later], index[later]
         if out.shape[0] == 0:
             return out
 
