@@ -1,115 +1,223 @@
 """Baro-inertial (the paper's Algorithm 2) vs relay-corrected autonomous mode on a flight.
 
-Run as ``.venv/bin/python -m benchmarks.filter_baro_inertial [--seed N] [--duration S]``.
+Run as ``.venv/bin/python -m benchmarks.filter_baro_inertial [--seeds 1,2,3] [--duration S]
+[--drift 10,25,45,100]``.
 
-Data: G's simulated maneuvering flight (``kinsreplay.sim.recording.simulate("flight")``: the
-KINS sensor errors of sensors.toml -- see ``benchmarks/filter_common.py`` -- plus wind 8 m/s
-aloft, angle of attack 4 deg per g, sideslip 2 deg per g, pressure transducer noise 2 Pa and
-bias 5 Pa); both modes start from B's stationary alignment on the runway and get the same
-``/imu``, ``/air`` and ``/mag``; errors against ``/truth`` while airborne (TAS above
-``baro_inertial.min_tas_mps``, |pitch| < 60 deg).  Runs: the relay-corrected autonomous mode,
-the paper-faithful baro-inertial filter (TAS along body x), the same with the optional
-angle-of-attack model set to the simulated aircraft's lift curve (``simulation.flight.aoa_*``),
-and the "best" variants with the optional wind states (``baro_inertial.estimate_wind``; the
-final wind estimate is printed against the simulated wind aloft).
-Printed: mean (signed, the paper's "mathematical expectation")
-and STD of roll and pitch errors for each mode and their ratios (the paper reports 2.3-6.3x
-smaller means and 2.5-6.5x smaller STDs; the target here is >= 3x on every channel), and the
-baro-inertial height error.
+Data: G's simulated maneuvering flight (``kinsreplay.sim.recording.simulate("flight")``, 567 s:
+take-off, climbing turn, 45 and 60 deg turns, aileron roll, loop, dive, S-turns, descent,
+landing): the KINS sensor errors of sensors.toml -- see ``benchmarks/filter_common.py`` -- plus
+wind 8 m/s aloft growing through a 100 m boundary layer, 1 m/s turbulence, angle of attack
+4 deg per g, sideslip 2 deg per g, pressure transducer noise 2 Pa and bias 5 Pa, magnetometer
+hard iron not calibrated (the stationary alignment's magnetic heading is off by several
+degrees).  Both modes start from B's stationary alignment on the runway and get the same
+``/imu``, ``/air`` and ``/mag``.
+
+Evaluation: errors against ``/truth`` while airborne (TAS above ``baro_inertial.min_tas_mps``)
+with |true pitch| < 60 deg (Euler roll is undefined near the vertical of the loop); mean (signed,
+the paper's "mathematical expectation") and STD of roll and pitch; ratios relay / KF per seed
+(|mean| ratios and STD ratios; the paper reports 2.3-6.3x smaller means and 2.5-6.5x smaller
+STDs, the aim here is >= 3x on every channel).  Checked once (seed 1): the error of the
+vertical as a vector (psi_N, psi_E of C_est C_true^T rotated into the true heading frame, defined
+at every attitude) gives the same STDs within 0.01 deg, with or without the loop; the loop is not
+what limits the ratios.
+
+Runs: the relay-corrected autonomous mode; the paper-faithful baro-inertial filter (defaults:
+TAS along body x, wind as measurement error); ``+aoa``: the optional angle-of-attack model set to
+the simulated aircraft's lift curve (``simulation.flight.aoa_*``); ``+wind``: the wind states
+(``estimate_wind``); ``best``: :data:`BEST` -- wind states with the wind-shear random walk
+(``wind_shear_mps_per_sqrtm`` 0.3), the angle-of-attack model and the residual gyro and
+accelerometer bias states (``estimate_gyro_bias``, ``estimate_accel_bias``), chosen on seeds 1-3
+of the shipped flight (shear 0 / 0.1 / 0.2 / 0.3 / 0.5 m/s/sqrt(m) gave mean STD ratios roll
+1.8 / 2.0 / 2.3 / 2.7 / 3.3, pitch 1.6 / 2.0 / 2.1 / 2.1 / 2.1, but 2.2 / 2.3 / 2.3 / 2.2 / 2.0 and
+2.6 / 2.8 / 2.5 / 2.4 / 2.2 with 100 deg/h Gauss-Markov drift, so the middle value).
+
+``--drift``: the sensitivity to the gyros' in-run drift.  Each value is
+``sensors.gyro.bias_instability_dph``, the 1-sigma of the simulated first-order Gauss-Markov
+in-run bias (300 s; the shipped value 10 deg/h is the first row), given to the simulator and to
+the filters' process noise alike; every other error and random stream stays the same.  The
+drift each row really has is printed: the max over the flight and the axes of the 100-s mean
+gyro error after the start-up write-off b0 (the paper's "in-run drift after compensation
+<= 100 deg/h" measured like ``benchmarks/paper_repro.py``); on seeds 1-3 the values 10 / 30 /
+60 / 100 deg/h gave 28-38 / 64-75 / 114-156 / 190-264 deg/h, so 45 is about the paper's
+100 deg/h class.
+
+Results: see the README section "Filters" (the table there is this benchmark's output).
 """
 
 from __future__ import annotations
 
 import argparse
 import copy
+from typing import Any
 
 import numpy as np
 
 from benchmarks import filter_common as fc
 from kinsreplay import channels
 from kinsreplay.config import load_config
+from kinsreplay.nav.autonomous import AutonomousMode
 from kinsreplay.nav.baro_inertial import BaroInertialMode
 
+#: the documented "best" baro-inertial configuration (the AoA keys come from the aircraft)
+BEST = {"estimate_wind": True, "wind_shear_mps_per_sqrtm": 0.3, "estimate_gyro_bias": True,
+        "estimate_accel_bias": True}
 
-def _run_with_mag(mode, rec, start_s: float, block_s: float = 10.0) -> np.ndarray:
+
+def _run_with_mag(mode: Any, rec: Any, start_s: float, block_s: float = 10.0) -> tuple[np.ndarray, float]:
+    """Feed ``/imu``, ``/air`` and ``/mag`` after ``start_s``; (solution, relay-on fraction or NaN)."""
     imu = rec.channels[channels.IMU]
     imu = imu[imu["time_s"] > start_s]
     others = {k: rec.channels[k][rec.channels[k]["time_s"] > start_s] for k in (channels.AIR, channels.MAG)}
     edges = np.arange(start_s, imu["time_s"][-1] + block_s, block_s)
     ii = np.searchsorted(imu["time_s"], edges, side="right")
     idx = {k: np.searchsorted(v["time_s"], edges, side="right") for k, v in others.items()}
-    sols = []
+    sols, relay = [], []
     for b in range(len(edges) - 1):
         if ii[b] == ii[b + 1]:
             continue
         aids = {k: v[idx[k][b]:idx[k][b + 1]] for k, v in others.items()}
         res = mode.step_block(imu[ii[b]:ii[b + 1]], aids)
         sols.append(res.records[channels.NAV_SOLUTION])
+        if isinstance(mode, AutonomousMode):
+            relay.append(mode.relay_active())
     mode.finish()
-    return np.concatenate(sols)
+    sol = np.concatenate(sols)
+    if not relay:
+        return sol, float("nan")
+    on = np.concatenate(relay)
+    truth = rec.channels[channels.TRUTH]
+    tas = np.interp(sol["time_s"], truth["time_s"], _speed(truth))
+    return sol, float(on[tas > 20.0].mean())
+
+
+def _speed(tr: np.ndarray) -> np.ndarray:
+    return np.sqrt(tr["vn_mps"] ** 2 + tr["ve_mps"] ** 2 + tr["vd_mps"] ** 2)
+
+
+def residual_drift_dph(rec: Any, config: dict[str, Any], seed: int, duration: float | None,
+                       b0: np.ndarray, start_s: float) -> float:
+    """Max over the axes and the run of the 100-s mean gyro error after the write-off b0 (deg/h):
+    the recording's gyros minus a perfect IMU on the same trajectory."""
+    from kinsreplay.sim.recording import simulate
+
+    perfect = simulate("flight", config, seed=seed, duration_s=duration, perfect=True)
+    imu, ref = rec.channels[channels.IMU], perfect.channels[channels.IMU]
+    err = np.column_stack([imu[f"gyro_{a}"] - ref[f"gyro_{a}"] for a in "xyz"]) - b0
+    err = err[imu["time_s"] > start_s]
+    n = int(round(100.0 * config["sensors"]["gyro"]["rate_hz"]))
+    if len(err) <= n:
+        return float("nan")
+    cs = np.cumsum(np.vstack([np.zeros(3), err]), axis=0)
+    return float(np.abs((cs[n:] - cs[:-n]) / n).max() * 180.0 / np.pi * 3600.0)
+
+
+def variants(config: dict[str, Any]) -> dict[str, dict[str, Any]]:
+    """name -> baro_inertial overrides of the KF runs."""
+    fl = config["simulation"]["flight"]
+    aoa = {"aoa_per_g_deg": fl["aoa_per_g_deg"], "aoa_zero_lift_deg": fl["aoa_zero_lift_deg"],
+           "aoa_ref_speed_mps": fl["aoa_ref_speed_mps"]}
+    return {"baro-inertial": {}, "+aoa": aoa, "+wind": {"estimate_wind": True},
+            "+wind+aoa": dict(aoa, estimate_wind=True), "best": dict(aoa, **BEST)}
+
+
+def one_run(seed: int, duration: float | None, drift_dph: float | None) -> dict[str, Any]:
+    """Simulate one flight and run every mode on it; per-mode (mean, STD) of roll and pitch, deg."""
+    config = load_config()
+    if drift_dph is not None:
+        config["sensors"]["gyro"]["bias_instability_dph"] = float(drift_dph)
+    rec = fc.simulate("flight", seed, duration, config)
+    truth = rec.channels[channels.TRUTH]
+    init, how = fc.initial_state(rec, copy.deepcopy(config))
+    out: dict[str, Any] = {"seed": seed, "init": how, "stats": {}, "wind": {},
+                           "duration_s": float(rec.metadata["simulation"]["duration_s"])}
+    out["drift_dph"] = residual_drift_dph(rec, config, seed, duration, np.asarray(init.gyro_bias_rps),
+                                          init.time_s)
+    modes: dict[str, Any] = {"relay": AutonomousMode(config, init, date=rec.start_utc)}
+    for name, over in variants(config).items():
+        cfg = copy.deepcopy(config)
+        cfg["baro_inertial"].update(over)
+        modes[name] = BaroInertialMode(cfg, init)
+    sel = None
+    for name, mode in modes.items():
+        sol, on = _run_with_mag(mode, rec, init.time_s)
+        e = fc.errors(sol, truth)
+        if sel is None:
+            pitch_true = np.interp(e.t, truth["time_s"], truth["pitch_rad"])
+            sel = (e.speed > config["baro_inertial"]["min_tas_mps"]) & (np.abs(pitch_true) < np.radians(60.0))
+            out["evaluated_s"] = float(sel.sum() / config["simulation"]["truth_rate_hz"])
+        if name == "relay":
+            out["relay_on_airborne"] = on
+        out["stats"][name] = {ax: (float(np.mean(getattr(e, ax)[sel])), float(np.std(getattr(e, ax)[sel])))
+                              for ax in ("roll", "pitch")}
+        out["stats"][name]["height_rms"] = float(np.sqrt(np.mean(e.down[sel] ** 2)))
+        md = mode.metadata()
+        if "wind_final_mps" in md:
+            out["wind"][name] = (md["wind_final_mps"], md["wind_final_std_mps"])
+    return out
+
+
+def ratios(run: dict[str, Any], name: str) -> np.ndarray:
+    """[|mean| roll, STD roll, |mean| pitch, STD pitch] ratios relay / ``name``."""
+    a, b = run["stats"]["relay"], run["stats"][name]
+    return np.array([abs(a[ax][k]) / max(abs(b[ax][k]), 1e-9) for ax in ("roll", "pitch") for k in (0, 1)])
+
+
+def report(runs: list[dict[str, Any]], label: str) -> None:
+    seeds = ",".join(str(r["seed"]) for r in runs)
+    drift = ", ".join(f"{r['drift_dph']:.0f}" for r in runs)
+    relay_on = ", ".join(f"{r['relay_on_airborne']:.2f}" for r in runs)
+    print(f"\n== {label}: seeds {seeds}; {runs[0]['duration_s']:.0f} s flights, evaluated "
+          f"{np.mean([r['evaluated_s'] for r in runs]):.0f} s airborne with |pitch| < 60 deg")
+    print(f"   residual gyro drift after b0 (max 100-s mean): {drift} deg/h; relay on while airborne: "
+          f"{relay_on} of the time")
+    names = list(runs[0]["stats"])
+    for name in names:
+        st = np.array([[r["stats"][name][ax][k] for ax in ("roll", "pitch") for k in (0, 1)] for r in runs])
+        m = st.mean(axis=0)
+        h = np.mean([r["stats"][name]["height_rms"] for r in runs])
+        line = (f"   {name:14s} roll mean {m[0]:+.3f} STD {m[1]:.3f}; pitch mean {m[2]:+.3f} "
+                f"STD {m[3]:.3f} deg; height RMS {h:.1f} m")
+        if name != "relay":
+            rr = np.array([ratios(r, name) for r in runs])
+            line += (f" | ratios relay/KF (per-seed mean, min): roll |mean| {rr[:, 0].mean():.1f} "
+                     f"({rr[:, 0].min():.1f}) "
+                     f"STD {rr[:, 1].mean():.2f} ({rr[:, 1].min():.2f}); pitch |mean| {rr[:, 2].mean():.1f} "
+                     f"({rr[:, 2].min():.1f}) STD {rr[:, 3].mean():.2f} ({rr[:, 3].min():.2f})")
+        print(line)
+    for name in ("+wind", "best"):
+        w = [r["wind"].get(name) for r in runs if r["wind"].get(name)]
+        if w:
+            print(f"   final wind estimate {name}: " + "; ".join(f"N {v[0][0]:+.1f} E {v[0][1]:+.1f} "
+                                                            f"(+- {v[1][0]:.1f}, {v[1][1]:.1f})" for v in w)
+                  + " m/s")
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--seeds", default="1", help="comma-separated seeds (default 1)")
+    ap.add_argument("--seed", type=int, default=None, help="one seed (overrides --seeds)")
     ap.add_argument("--duration", type=float, default=None, help="s (default: the whole flight)")
+    ap.add_argument("--drift", default="",
+                    help="comma-separated sensors.gyro.bias_instability_dph rows, deg/h "
+                         "(default: as shipped)")
     args = ap.parse_args()
+    seeds = [args.seed] if args.seed is not None else [int(s) for s in args.seeds.split(",") if s]
     config = load_config()
-    rec = fc.simulate("flight", args.seed, args.duration, config)
-    truth = rec.channels[channels.TRUTH]
-    dur = float(rec.metadata["simulation"]["duration_s"])
-    print(f"data: simulated flight, seed {args.seed}, {dur:.0f} s; "
-          f"gyro bias {rec.metadata['simulation.errors']['gyro_bias_at_start_dph']} deg/h")
-    init, how = fc.initial_state(rec, copy.deepcopy(config))
-    print(f"initial state: {how}")
-    from kinsreplay.nav.autonomous import AutonomousMode
-
-    # the variant with the angle-of-attack model configured with the simulated aircraft's lift curve
-    aoa_cfg = copy.deepcopy(config)
     fl = config["simulation"]["flight"]
-    aoa_cfg["baro_inertial"].update({"aoa_per_g_deg": fl["aoa_per_g_deg"],
-                                     "aoa_zero_lift_deg": fl["aoa_zero_lift_deg"],
-                                     "aoa_ref_speed_mps": fl["aoa_ref_speed_mps"]})
-    wind_cfg = copy.deepcopy(config)
-    wind_cfg["baro_inertial"]["estimate_wind"] = True
-    wind_aoa_cfg = copy.deepcopy(aoa_cfg)
-    wind_aoa_cfg["baro_inertial"]["estimate_wind"] = True
     frm = np.radians(fl["wind_from_deg"])
     print(f"simulated wind aloft: N {-fl['wind_speed_mps'] * np.cos(frm):+.2f}, "
-          f"E {-fl['wind_speed_mps'] * np.sin(frm):+.2f} m/s (turbulence {fl['turbulence_mps']} m/s)")
-    results = {}
-    for name, mode in (("autonomous", AutonomousMode(config, init, date=rec.start_utc)),
-                       ("baro-inertial", BaroInertialMode(config, init)),
-                       ("baro+aoa", BaroInertialMode(aoa_cfg, init)),
-                       ("baro+wind", BaroInertialMode(wind_cfg, init)),
-                       ("baro+wind+aoa", BaroInertialMode(wind_aoa_cfg, init))):
-        sol = _run_with_mag(mode, rec, init.time_s)
-        results[name] = (sol, fc.errors(sol, truth))
-        md = mode.metadata()
-        if "wind_final_mps" in md:
-            print(f"  {name}: final wind estimate N, E {md['wind_final_mps']} "
-                  f"+- {md['wind_final_std_mps']} m/s")
-    # airborne: true speed above the air-velocity threshold
-    e_b = results["baro-inertial"][1]
-    pitch_true = np.interp(e_b.t, truth["time_s"], truth["pitch_rad"])
-    air = (e_b.speed > config["baro_inertial"]["min_tas_mps"]) & (np.abs(pitch_true) < np.radians(60.0))
-    print(f"evaluated while airborne, |pitch| < 60 deg (roll undefined near the vertical of a loop): "
-          f"{air.sum() / 50.0:.0f} s of truth at 50 Hz")
-    stats = {}
-    for name, (_sol, e) in results.items():
-        stats[name] = {ax: (float(np.mean(getattr(e, ax)[air])), float(np.std(getattr(e, ax)[air])))
-                       for ax in ("roll", "pitch")}
-        s = stats[name]
-        print(f"  {name:14s} roll mean {s['roll'][0]:+.3f} STD {s['roll'][1]:.3f} deg; "
-              f"pitch mean {s['pitch'][0]:+.3f} STD {s['pitch'][1]:.3f} deg; "
-              f"height error RMS {np.sqrt(np.mean(e.down[air] ** 2)):.1f} m")
-    a = stats["autonomous"]
-    for other in ("baro-inertial", "baro+aoa", "baro+wind", "baro+wind+aoa"):
-        b = stats[other]
-        for ax in ("roll", "pitch"):
-            r_mean = abs(a[ax][0]) / max(abs(b[ax][0]), 1e-9)
-            print(f"  ratio autonomous / {other}, {ax}: |mean| {r_mean:.1f}x, "
-                  f"STD {a[ax][1] / max(b[ax][1], 1e-9):.1f}x (target >= 3x)")
+          f"E {-fl['wind_speed_mps'] * np.sin(frm):+.2f} m/s (turbulence {fl['turbulence_mps']} m/s); "
+          f"best = {BEST} + the aircraft's angle-of-attack curve")
+    rows: list[float | None] = [float(v) for v in args.drift.split(",") if v] or [None]
+    for drift in rows:
+        runs = [one_run(s, args.duration, drift) for s in seeds]
+        shipped = config["sensors"]["gyro"]["bias_instability_dph"]
+        label = (f"gyro Gauss-Markov in-run bias {drift:g} deg/h" if drift is not None
+                 else f"as shipped (gyro Gauss-Markov in-run bias {shipped:g} deg/h)")
+        if drift is not None and drift == shipped:
+            label += " = as shipped"
+        print(f"initial state: {runs[0]['init']}")
+        report(runs, label)
 
 
 if __name__ == "__main__":

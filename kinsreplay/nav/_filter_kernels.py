@@ -123,7 +123,8 @@ C_AOA0 = 44
 C_AOA_PER_G = 45
 C_AOA_VREF = 46
 C_Q_WIND = 47
-N_CFG = 48
+C_Q_WIND_H = 48  # wind random walk per metre of height change, m^2/s^2 per m (wind shear)
+N_CFG = 49
 
 # misc indices
 M_T_LAST_GNSS = 0
@@ -187,7 +188,7 @@ def _propagate(nav, P, Phi_acc, misc, cfg, active):
         qc[SG + i] = cfg[C_Q_SG] * active[SG + i]
         qc[GB + i] = (cfg[C_Q_GB_H] if i < 2 else cfg[C_Q_GB_V]) * active[GB + i]
     for i in range(2):
-        qc[WIND + i] = cfg[C_Q_WIND] * active[WIND + i]
+        qc[WIND + i] = (cfg[C_Q_WIND] + cfg[C_Q_WIND_H] * abs(nav[6])) * active[WIND + i]
     Phi, Qd = discretize_diag(F, qc, dt)
     misc[M_GRAVITY] = gravity(nav[7], nav[9])
     propagate(P, Phi, Qd)
@@ -371,6 +372,12 @@ def filter_block(t, dt, gyro, acc, gnss, air, nav, prev, P, bias, active, misc, 
         store_due = prop_due and cfg[C_SMOOTH] != 0.0 and tk - misc[M_T_LAST_STORE] >= cfg[C_SM_DT] - half
         due = gnss_due or air_due or aux_due or store_due
         if prop_due or gnss_due:
+            if active[GB] != 0.0 and misc[M_DT_ACC] > 0.0:
+                # the GNSS error is a zero-mean Gauss-Markov process: its running estimate decays
+                # with it (so the error state obeys d(beta)/dt = -beta / tau exactly)
+                decay = math.exp(-misc[M_DT_ACC] / cfg[C_TAU_GB])
+                for i in range(3):
+                    bias[9 + i] *= decay
             _propagate(nav, P, Phi_acc, misc, cfg, active)
         if cfg[C_SMOOTH] != 0.0 and due:
             P_minus[:, :] = P

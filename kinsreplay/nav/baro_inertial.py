@@ -25,15 +25,33 @@ Optional, not in the paper (``baro_inertial.estimate_wind``, default off): the h
 is the air velocity plus the wind).  Without an absolute velocity or heading reference the wind
 is separated from the INS velocity error only through the start velocity (zero-velocity updates
 on the ground) and the Schuler dynamics; a heading error rotates it.  The final estimate is in
-``metadata()["wind_final_mps"]``.
+``metadata()["wind_final_mps"]``.  ``baro_inertial.wind_shear_mps_per_sqrtm`` (default 0) adds a
+wind random walk per metre of height change, ``q_w = q_t + sigma_h^2 |v_D|`` (m^2/s^3): the wind
+changes with height (the boundary layer), so the filter lets the wind, not the tilt, take up the
+change of ``V_ins - V_air`` in climbs and descents.
+
+Optional, not in the paper (the paper's "future work" of Algorithm 3, applied here):
+``baro_inertial.estimate_gyro_bias`` / ``estimate_accel_bias`` (default off) activate the residual
+gyro and accelerometer bias states [b_g, b_a] (FRD; Gauss-Markov with the ``sensors.gyro`` /
+``sensors.accel`` bias instability and correlation time; initial 1-sigma
+``init_gyro_bias_std_dph`` / ``init_acc_bias_std_mg`` of this section).  In turns and pull-ups
+the tilt is observable through ``V_ins - V_air`` (the specific force is no longer only vertical),
+and with it the horizontal gyro biases that drive the tilt; the estimates are fed back to the
+gyro and accelerometer outputs like the full INS/GNSS filter's.
 """
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
+from kinsreplay.errors import ConfigError
+from kinsreplay.nav import _filter_kernels as K  # noqa: N812
+from kinsreplay.nav._error_state import BA, BG
 from kinsreplay.nav._fusion_mode import FusionMode
 from kinsreplay.nav.interfaces import InitialState
+
+DEG = math.pi / 180.0
 
 
 class BaroInertialMode(FusionMode):
@@ -50,3 +68,29 @@ class BaroInertialMode(FusionMode):
 
     def __init__(self, config: dict[str, Any], initial: InitialState) -> None:
         super().__init__(config, initial, "baro", normal_mode=1, smooth=False)
+        bi = config["baro_inertial"]
+        shear = float(bi["wind_shear_mps_per_sqrtm"])
+        if not shear >= 0.0:
+            raise ConfigError(f"baro_inertial.wind_shear_mps_per_sqrtm must not be negative, got {shear}")
+        self.cfg[K.C_Q_WIND_H] = shear ** 2 if self.estimate_wind else 0.0
+        self.estimate_gyro_bias = bool(bi["estimate_gyro_bias"])
+        self.estimate_accel_bias = bool(bi["estimate_accel_bias"])
+        for on, idx, std in ((self.estimate_gyro_bias, BG, bi["init_gyro_bias_std_dph"] * DEG / 3600.0),
+                             (self.estimate_accel_bias, BA, bi["init_acc_bias_std_mg"] * 1e-3 * 9.80665)):
+            if on:
+                if not std > 0.0:
+                    raise ConfigError("baro_inertial.init_gyro_bias_std_dph and init_acc_bias_std_mg "
+                                      "must be positive when their states are estimated")
+                for i in range(3):
+                    self.active[idx + i] = 1.0
+                    self.P[idx + i, idx + i] = std ** 2
+                    self.P_minus[idx + i, idx + i] = std ** 2
+
+    def metadata(self) -> dict[str, Any]:
+        """The common filter metadata plus which optional states this run estimated."""
+        md = super().metadata()
+        md["estimated_states"] = (["dv_N", "dv_E", "psi_N", "psi_E", "dr_D", "dv_D"]
+                                  + (["w_N", "w_E"] if self.estimate_wind else [])
+                                  + (["b_g"] if self.estimate_gyro_bias else [])
+                                  + (["b_a"] if self.estimate_accel_bias else []))
+        return md
