@@ -1,6 +1,15 @@
 """INS/GNSS filter accuracy on the simulated KINS drive: forward, smoothed, 60 s outage.
 
-Run as ``.venv/bin/python -m benchmarks.filter_ins_gnss [--seed N] [--duration S] [--outage-at S]``.
+Run as ``.venv/bin/python -m benchmarks.filter_ins_gnss [--seed N] [--duration S] [--outage-at S]
+[--white-gnss]``.
+
+Two GNSS conditions: the default simulation (1.5 m / 3 m white position noise **plus** a 0.3 m,
+100 s Gauss-Markov error per axis) and, with ``--white-gnss``, the issue's own conditions (white
+GNSS noise only: ``sensors.gnss.pos_corr_sigma_m = 0`` in the simulation and in the filter's
+sensor specification; nothing else changes, the random draws are the same).  On the default
+simulation the script also prints the floor the correlated error sets: the horizontal p95 of
+the realised Gauss-Markov error alone (the same seed simulated once more with the white parts
+set to zero), which a filter that does not estimate it follows.
 
 Data and initial state: see ``benchmarks/filter_common.py`` (G's simulated drive, the KINS
 sensor errors of sensors.toml, errors against /truth).  Figures printed:
@@ -18,6 +27,8 @@ sensor errors of sensors.toml, errors against /truth).  Figures printed:
   the outage, position and attitude recovery times (DESIGN.md definition) for paper, full,
   full as an "air" vehicle (no NHC), full + smoother (targets <= 3 m forward, <= 1 m smoothed,
   position recovery <= 1 s, attitude <= 10 s);
+* the filter's own roll/pitch 1-sigma (RMS while moving, without the consider term) beside the
+  measured STD: when they agree the filter is at the information limit of its measurements;
 * the filter's own throughput (IMU samples per second of wall time inside the mode).
 """
 
@@ -44,6 +55,36 @@ def _nominal(e: fc.Errors, t_from: float) -> dict[str, float]:
             "heading_mean": float(np.mean(e.heading[mv]))}
 
 
+def _own_level_sigma(sol: np.ndarray, e: fc.Errors, t_from: float, mounting_rad: float) -> float:
+    """RMS while moving of the filter's own roll and pitch 1-sigma (deg), the consider term
+    (IMU-to-body misalignment, added in quadrature to the outputs) taken out again."""
+    ts = sol["time_s"]
+    sel = (e.t > t_from) & (e.speed > 1.0)
+    iso = np.searchsorted(ts, e.t[sel] - 1e-6)
+    v = [np.maximum(sol[f][iso] ** 2 - mounting_rad ** 2, 0.0) for f in ("roll_std_rad", "pitch_std_rad")]
+    return float(np.sqrt(np.mean(np.concatenate(v)))) / fc.DEG
+
+
+def _corr_floor(base: dict, seed: int, duration: float | None, t_from: float) -> float:
+    """Horizontal p95 (m) after ``t_from`` of the realised time-correlated GNSS position error
+    alone: the same seed simulated with the white position noise set to zero."""
+    from kinsreplay.nav.earth import radii
+
+    cfg = copy.deepcopy(base)
+    cfg["sensors"]["gnss"]["pos_noise_h_m"] = 0.0
+    cfg["sensors"]["gnss"]["pos_noise_v_m"] = 0.0
+    rec = fc.simulate("drive", seed, duration, cfg)
+    g = rec.channels[channels.GNSS]
+    tr = rec.channels[channels.TRUTH]
+    idx = np.clip(np.searchsorted(tr["time_s"], g["time_s"] - 1e-6), 0, len(tr) - 1)
+    ok = (np.abs(tr["time_s"][idx] - g["time_s"]) < 1e-6) & (g["time_s"] > t_from)
+    g, t = g[ok], tr[idx[ok]]
+    rr = np.array([radii(x) for x in t["lat_rad"]])
+    dn = (g["lat_rad"] - t["lat_rad"]) * (rr[:, 0] + t["alt_m"])
+    de = (g["lon_rad"] - t["lon_rad"]) * (rr[:, 1] + t["alt_m"]) * np.cos(t["lat_rad"])
+    return float(np.percentile(np.hypot(dn, de), 95))
+
+
 def _nees(sol: np.ndarray, e: fc.Errors, t_from: float) -> tuple[float, float, float, int]:
     ts = sol["time_s"]
     picks = np.arange(t_from, e.t[-1], 10.0)
@@ -62,8 +103,8 @@ def _nees(sol: np.ndarray, e: fc.Errors, t_from: float) -> tuple[float, float, f
 def _outage(e: fc.Errors, a: float, d: float) -> dict[str, float]:
     w = (e.t >= a) & (e.t <= a + d)
     pre = (e.t >= a - 60.0) & (e.t < a)
-    out = {"max_h": float(e.hor[w].max())}
-    out["pos_rec"] = fc.recovery_s(e.t, e.hor, a + d, 2 * np.percentile(e.hor[pre], 95))
+    out = {"max_h": float(e.hor[w].max()), "pos_thr": float(2 * np.percentile(e.hor[pre], 95))}
+    out["pos_rec"] = fc.recovery_s(e.t, e.hor, a + d, out["pos_thr"])
     att_rec = []
     for name in ("roll", "pitch", "heading"):
         x = getattr(e, name)
@@ -79,8 +120,12 @@ def main() -> None:
     ap.add_argument("--duration", type=float, default=None, help="s (default: the whole drive)")
     ap.add_argument("--outage-at", type=float, default=900.0, help="outage start, s")
     ap.add_argument("--skip-outage", action="store_true")
+    ap.add_argument("--white-gnss", action="store_true",
+                    help="the issue's conditions: white GNSS position noise only (pos_corr_sigma_m = 0)")
     args = ap.parse_args()
     base = load_config()
+    if args.white_gnss:
+        base["sensors"]["gnss"]["pos_corr_sigma_m"] = 0.0
     rec = fc.simulate("drive", args.seed, args.duration, base)
     truth = rec.channels[channels.TRUTH]
     dur = float(rec.metadata["simulation"]["duration_s"])
@@ -94,12 +139,24 @@ def main() -> None:
     init, how = fc.initial_state(rec, config)
     print(f"initial state: {how}")
     t_eval = init.time_s + 300.0
+    sn = base["sensors"]["gnss"]
+    if args.white_gnss:
+        print(f"GNSS: white noise only ({sn['pos_noise_h_m']} m / {sn['pos_noise_v_m']} m, "
+              f"{sn['vel_noise_mps']} m/s; --white-gnss: the issue's conditions)")
+    else:
+        floor = _corr_floor(base, args.seed, args.duration, t_eval)
+        print(f"GNSS: white {sn['pos_noise_h_m']} m / {sn['pos_noise_v_m']} m + Gauss-Markov "
+              f"{sn['pos_corr_sigma_m']} m / {sn['pos_corr_time_s']:g} s, {sn['vel_noise_mps']} m/s; "
+              f"horizontal p95 of the realised correlated error alone after 300 s: {floor:.3f} m "
+              f"(expected 2.45 x {sn['pos_corr_sigma_m']} = {2.45 * sn['pos_corr_sigma_m']:.2f} m)")
 
     print("\nGNSS throughout (after the first 300 s; attitude while moving):")
     previous = {"ins_gnss": {"consider_gnss_correlated_error": False, "imu_body_misalignment_mrad": 0.0}}
     gnss_states = {"ins_gnss": {"estimate_gnss_bias": True, "position_psd_m2ps": 0.001}}
+    gnss_states0 = {"ins_gnss": {"estimate_gnss_bias": True, "position_psd_m2ps": 0.0}}
     for label, over in (("full (default; auto: ground, NHC)", {"ins_gnss": {}}),
                         ("full, vehicle air (no NHC)", {"ins_gnss": {"vehicle": "air"}}),
+                        ("full, GNSS error states, position PSD 0 (NHC)", gnss_states0),
                         ("full, GNSS error states + position PSD 0.001 (NHC)", gnss_states),
                         ("full, no consider terms = previous defaults (NHC)", previous)):
         cfg = copy.deepcopy(config)
@@ -118,6 +175,8 @@ def main() -> None:
               f"STD roll {nom['roll_std']:.4f} "
               f"pitch {nom['pitch_std']:.4f} heading {nom['heading_std']:.4f} deg "
               "(targets 0.011 / 0.011 / 0.08);\n"
+              f"      filter's own roll/pitch 1-sigma (RMS while moving, no consider term) "
+              f"{_own_level_sigma(sol, e, t_eval, mode.mounting_std):.4f} deg;\n"
               f"      mean roll {nom['roll_mean']:+.4f} pitch {nom['pitch_mean']:+.4f} "
               f"heading {nom['heading_mean']:+.4f} deg")
         print(f"  {label} smoothed: horizontal p95 {noms['p95']:.3f} m (target <= 0.4); STD roll "
@@ -139,7 +198,8 @@ def main() -> None:
     print(f"\n60 s GNSS outage from t = {a:.0f} s (true speed there {np.interp(a, e.t, e.speed):.1f} m/s):")
     cases = [("paper", "paper", False, {}), ("full, air (no NHC)", "full", False, {"vehicle": "air"}),
              ("full (NHC)", "full", False, {}),
-             ("full (NHC), GNSS states", "full", False, gnss_states["ins_gnss"]),
+             ("full (NHC), GNSS states", "full", False, gnss_states0["ins_gnss"]),
+             ("full (NHC), GNSS st.+PSD", "full", False, gnss_states["ins_gnss"]),
              ("full, air, smooth", "full", True, {"vehicle": "air"}),
              ("full (NHC), smooth", "full", True, {})]
     for label, est, smooth, over in cases:
@@ -152,7 +212,8 @@ def main() -> None:
         o = _outage(fc.errors(s, truth), a, d)
         print(f"  {label:24s} max horizontal {o['max_h']:8.2f} m; max roll {o['max_roll']:.3f} pitch "
               f"{o['max_pitch']:.3f} heading {o['max_heading']:.3f} deg; "
-              f"recovery position {o['pos_rec']:.2f} s, attitude {o['att_rec']:.2f} s")
+              f"recovery position {o['pos_rec']:.2f} s (threshold {o['pos_thr']:.2f} m), "
+              f"attitude {o['att_rec']:.2f} s")
 
 
 if __name__ == "__main__":
