@@ -65,8 +65,10 @@ def test_flood_is_counted_not_written(tmp_path: Path) -> None:
         return made[0]
 
     out = tmp_path / "out.mcap"
-    run_replay(rec, out, ReplayOptions(mode="autonomous", quiet=True, gnss_outages=[(20.0, 10.0)]),
-               mode_factory=factory)
+    cfg = tmp_path / "blocks.toml"
+    cfg.write_text("[replay]\nblock_s = 10.0\n")         # several blocks in 60 s
+    run_replay(rec, out, ReplayOptions(mode="autonomous", quiet=True, gnss_outages=[(20.0, 10.0)],
+                                       config_path=cfg), mode_factory=factory)
     from kinsreplay.store import McapReader
 
     with McapReader(out) as r:
