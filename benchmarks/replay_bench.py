@@ -101,28 +101,28 @@ def replay_child(inp: Path, out: Path, rrd: Path | None = None, smooth: bool = F
     return json.loads(proc.stdout.strip().splitlines()[-1])
 
 
-def engine_side_rate(out: Path, block_s: float = 10.0) -> tuple[int, float]:
+def engine_side_rate(out: Path, block_s: float = 60.0) -> tuple[int, float]:
     """The engine's own per-epoch work on a replay output, timed alone (in-process, the store's
     reading excluded): errors against the reference, the statistics and the LocationFix messages
     of every /nav/solution epoch, block by block as in the replay. Returns (epochs, seconds)."""
     from kinsreplay.analysis.errors import ErrorStream
     from kinsreplay.analysis.stats import StatsAccumulator
-    from kinsreplay.replay.outputs import location_messages
+    from kinsreplay.replay.outputs import write_locations
     from kinsreplay.replay.thinning import Thinner
-    from kinsreplay.store import McapReader
+    from kinsreplay.store import McapReader, McapWriter
 
     stream = ErrorStream(1.0, keep_reference=False)
     acc = StatsAccumulator()
     loc = Thinner(5.0)
     n = 0
     busy = 0.0
-    with McapReader(out) as r:
+    with McapReader(out) as r, McapWriter(out.with_name("locations.mcap")) as w:
         for _t0, _t1, block in r.iter_blocks(["/nav/solution", "/reference"], block_s=block_s):
             sol = block["/nav/solution"]
             t0 = time.perf_counter()
             stream.push_reference(block["/reference"])
             acc.push(stream.push_solution(sol)[1])
-            location_messages(sol[loc.mask(sol["time_s"])])
+            write_locations(w, sol[loc.mask(sol["time_s"])])
             busy += time.perf_counter() - t0
             n += len(sol)
         t0 = time.perf_counter()

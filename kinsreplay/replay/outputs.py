@@ -44,29 +44,23 @@ def outage_mask(t: np.ndarray, outages: list[tuple[float, float]]) -> np.ndarray
     return m
 
 
-def location_messages(sol: np.ndarray) -> list[dict[str, Any]]:
-    """``foxglove.LocationFix`` messages (as dicts) of solution records."""
+def write_locations(writer: Any, sol: np.ndarray) -> None:
+    """``foxglove.LocationFix`` messages of solution records, in bulk
+    (:meth:`kinsreplay.store.McapWriter.write_location_fixes`): WGS-84 degrees, ellipsoidal
+    height; the position covariance diagonal (ENU, m²) from the solution's 1σ, type 2
+    (diagonal known), or zeros and type 0 (unknown) where a 1σ is not finite."""
     t = np.asarray(sol["time_s"], dtype=np.float64)
-    sec = np.floor(t)
-    nanos = np.minimum(np.round((t - sec) * 1e9), 999_999_999)
     ve, vn, vd = (np.asarray(sol[f], dtype=np.float64) ** 2
                   for f in ("pos_std_e_m", "pos_std_n_m", "pos_std_d_m"))
     known = np.isfinite(ve) & np.isfinite(vn) & np.isfinite(vd)
-    cols = zip(sec.astype(np.int64).tolist(), nanos.astype(np.int64).tolist(),
-               (np.asarray(sol["lat_rad"], dtype=np.float64) * DEG).tolist(),
-               (np.asarray(sol["lon_rad"], dtype=np.float64) * DEG).tolist(),
-               np.asarray(sol["alt_m"], dtype=np.float64).tolist(), ve.tolist(), vn.tolist(), vd.tolist(),
-               known.tolist(), strict=True)
-    unknown = [0.0] * 9
-    return [{
-        "timestamp": {"seconds": s, "nanos": ns},
-        "frame_id": "wgs84",
-        "latitude": lat,
-        "longitude": lon,
-        "altitude": alt,
-        "position_covariance": [e, 0.0, 0.0, 0.0, n, 0.0, 0.0, 0.0, d] if k else list(unknown),
-        "position_covariance_type": 2 if k else 0,
-    } for s, ns, lat, lon, alt, e, n, d, k in cols]
+    cov = np.zeros((len(t), 9))
+    cov[:, 0] = np.where(known, ve, 0.0)
+    cov[:, 4] = np.where(known, vn, 0.0)
+    cov[:, 8] = np.where(known, vd, 0.0)
+    writer.write_location_fixes(NAV_LOCATION, t, np.asarray(sol["lat_rad"], dtype=np.float64) * DEG,
+                                np.asarray(sol["lon_rad"], dtype=np.float64) * DEG,
+                                np.asarray(sol["alt_m"], dtype=np.float64), cov,
+                                np.where(known, 2, 0).astype(np.int64))
 
 
 class OutputSink:
@@ -130,7 +124,7 @@ class OutputSink:
         self.counts["solution"] += len(sol)
         loc = sol[self._loc_thin.mask(sol["time_s"])]
         if len(loc):
-            self.w.write_messages(NAV_LOCATION, location_messages(loc), loc["time_s"].tolist())
+            write_locations(self.w, loc)
             self.counts["location"] += len(loc)
         if self.rrd is not None:
             self.rrd.log_solution(sol)
