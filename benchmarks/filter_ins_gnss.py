@@ -95,16 +95,28 @@ def _nees(sol: np.ndarray, e: fc.Errors, t_from: float) -> tuple[float, float, f
     comps = [(e.north[ie], s["pos_std_n_m"]), (e.east[ie], s["pos_std_e_m"]), (e.down[ie], s["pos_std_d_m"]),
              (e.roll[ie] * fc.DEG, s["roll_std_rad"]), (e.pitch[ie] * fc.DEG, s["pitch_std_rad"]),
              (e.heading[ie] * fc.DEG, s["heading_std_rad"])]
-    nees = sum((err / sd) ** 2 for err, sd in comps)
+    terms = [(err / sd) ** 2 for err, sd in comps]
+    nees = sum(terms)
     lo, hi = chi2_mean_bounds(6, len(nees), 0.95)
-    return float(np.mean(nees)), lo, hi, len(nees)
+    return float(np.mean(nees)), lo, hi, len(nees), [float(np.mean(x)) for x in terms]
 
 
-def _outage(e: fc.Errors, a: float, d: float) -> dict[str, float]:
+def _outage(e: fc.Errors, a: float, d: float, t_from: float,
+            all_outages: list[tuple[float, float]]) -> dict[str, float]:
+    """Figures of the outage (a, d): maxima inside it; recovery times by the DESIGN.md
+    definition (threshold twice the p95 over the 60 s before the outage) and, beside it, against
+    twice the run's own p95 with GNSS (after ``t_from``, outside every outage and the 60 s after
+    each): the 60 s before one outage are a small sample of an error correlated over 100 s, so
+    that threshold scatters with the outage's position (0.24-1.25 m on seeds 1-3)."""
     w = (e.t >= a) & (e.t <= a + d)
     pre = (e.t >= a - 60.0) & (e.t < a)
-    out = {"max_h": float(e.hor[w].max()), "pos_thr": float(2 * np.percentile(e.hor[pre], 95))}
+    nominal = e.t > t_from
+    for a2, d2 in all_outages:
+        nominal &= ~((e.t >= a2) & (e.t < a2 + d2 + 60.0))
+    out = {"max_h": float(e.hor[w].max()), "pos_thr": float(2 * np.percentile(e.hor[pre], 95)),
+           "run_thr": float(2 * np.percentile(e.hor[nominal], 95))}
     out["pos_rec"] = fc.recovery_s(e.t, e.hor, a + d, out["pos_thr"])
+    out["pos_rec_run"] = fc.recovery_s(e.t, e.hor, a + d, out["run_thr"])
     att_rec = []
     for name in ("roll", "pitch", "heading"):
         x = getattr(e, name)
@@ -120,6 +132,9 @@ def main() -> None:
     ap.add_argument("--duration", type=float, default=None, help="s (default: the whole drive)")
     ap.add_argument("--outage-at", type=float, default=900.0, help="outage start, s")
     ap.add_argument("--skip-outage", action="store_true")
+    ap.add_argument("--outages", type=int, default=1,
+                    help="number of 60 s outages, every --outage-spacing s from --outage-at (default 1)")
+    ap.add_argument("--outage-spacing", type=float, default=300.0, help="s between outage starts")
     ap.add_argument("--white-gnss", action="store_true",
                     help="the issue's conditions: white GNSS position noise only (pos_corr_sigma_m = 0)")
     args = ap.parse_args()
@@ -151,14 +166,15 @@ def main() -> None:
               f"(expected 2.45 x {sn['pos_corr_sigma_m']} = {2.45 * sn['pos_corr_sigma_m']:.2f} m)")
 
     print("\nGNSS throughout (after the first 300 s; attitude while moving):")
-    previous = {"ins_gnss": {"consider_gnss_correlated_error": False, "imu_body_misalignment_mrad": 0.0}}
-    gnss_states = {"ins_gnss": {"estimate_gnss_bias": True, "position_psd_m2ps": 0.001}}
-    gnss_states0 = {"ins_gnss": {"estimate_gnss_bias": True, "position_psd_m2ps": 0.0}}
-    for label, over in (("full (default; auto: ground, NHC)", {"ins_gnss": {}}),
+    previous = {"ins_gnss": {"estimate_gnss_bias": False}}
+    older = {"ins_gnss": {"estimate_gnss_bias": False, "consider_gnss_correlated_error": False,
+                          "imu_body_misalignment_mrad": 0.0}}
+    gnss_states = {"ins_gnss": {"position_psd_m2ps": 0.001}}
+    for label, over in (("full (default: GNSS error states; auto: ground, NHC)", {"ins_gnss": {}}),
                         ("full, vehicle air (no NHC)", {"ins_gnss": {"vehicle": "air"}}),
-                        ("full, GNSS error states, position PSD 0 (NHC)", gnss_states0),
+                        ("full, no GNSS error states, consider term = previous default (NHC)", previous),
                         ("full, GNSS error states + position PSD 0.001 (NHC)", gnss_states),
-                        ("full, no consider terms = previous defaults (NHC)", previous)):
+                        ("full, no GNSS states, no consider terms = older defaults (NHC)", older)):
         cfg = copy.deepcopy(config)
         cfg["ins_gnss"].update(over["ins_gnss"])
         cfg["sensors"]["gyro"].update(over.get("gyro", {}))
@@ -181,9 +197,10 @@ def main() -> None:
               f"heading {nom['heading_mean']:+.4f} deg")
         print(f"  {label} smoothed: horizontal p95 {noms['p95']:.3f} m (target <= 0.4); STD roll "
               f"{noms['roll_std']:.4f} pitch {noms['pitch_std']:.4f} heading {noms['heading_std']:.4f} deg")
-        mean, lo, hi, cnt = _nees(sol, e, t_eval)
+        mean, lo, hi, cnt, per = _nees(sol, e, t_eval)
         print(f"      NEES (6 dof, diagonal, every 10 s, {cnt} samples): mean {mean:.2f}, "
-              f"95 % bounds [{lo:.2f}, {hi:.2f}] -> {'inside' if lo <= mean <= hi else 'OUTSIDE'}")
+              f"95 % bounds [{lo:.2f}, {hi:.2f}] -> {'inside' if lo <= mean <= hi else 'OUTSIDE'}; "
+              "per component (1 expected) N/E/D/roll/pitch/heading " + " ".join(f"{v:.2f}" for v in per))
         print(f"      vehicle {md['vehicle']}; final gyro bias {md['gyro_bias_final_dph']} deg/h, "
               f"scale {md['gyro_scale_final_ppm']} ppm; "
               f"accel {md['acc_bias_final_mg']} mg; rejected pos/vel "
@@ -194,11 +211,16 @@ def main() -> None:
 
     if args.skip_outage:
         return
-    a, d = init.time_s + args.outage_at, 60.0
-    print(f"\n60 s GNSS outage from t = {a:.0f} s (true speed there {np.interp(a, e.t, e.speed):.1f} m/s):")
+    d = 60.0
+    outs = [(init.time_s + args.outage_at + k * args.outage_spacing, d) for k in range(args.outages)]
+    outs = [(a, d) for a, d in outs if a + d + 10.0 < e.t[-1]]
+    speeds = ", ".join(f"{np.interp(a, e.t, e.speed):.1f}" for a, _ in outs)
+    print(f"\n{len(outs)} x 60 s GNSS outage from t = {', '.join(f'{a:.0f}' for a, _ in outs)} s "
+          f"(true speed there {speeds} m/s); recovery by the DESIGN.md definition and, [in brackets], "
+          "against twice the run's own p95 with GNSS:")
     cases = [("paper", "paper", False, {}), ("full, air (no NHC)", "full", False, {"vehicle": "air"}),
              ("full (NHC)", "full", False, {}),
-             ("full (NHC), GNSS states", "full", False, gnss_states0["ins_gnss"]),
+             ("full (NHC), no GNSS states", "full", False, previous["ins_gnss"]),
              ("full (NHC), GNSS st.+PSD", "full", False, gnss_states["ins_gnss"]),
              ("full, air, smooth", "full", True, {"vehicle": "air"}),
              ("full (NHC), smooth", "full", True, {})]
@@ -206,14 +228,21 @@ def main() -> None:
         cfg = copy.deepcopy(config)
         cfg["ins_gnss"].update(over)
         m = InsGnssMode(cfg, init, est, smooth=smooth, metadata=rec.metadata)
-        s, _ev, _w = fc.run(m, rec, init.time_s, outages=[(a, d)])
+        s, _ev, _w = fc.run(m, rec, init.time_s, outages=outs)
         if smooth:
             s = fc.smoothed(m, s)
-        o = _outage(fc.errors(s, truth), a, d)
-        print(f"  {label:24s} max horizontal {o['max_h']:8.2f} m; max roll {o['max_roll']:.3f} pitch "
-              f"{o['max_pitch']:.3f} heading {o['max_heading']:.3f} deg; "
-              f"recovery position {o['pos_rec']:.2f} s (threshold {o['pos_thr']:.2f} m), "
-              f"attitude {o['att_rec']:.2f} s")
+        es = fc.errors(s, truth)
+        res = [_outage(es, a, d, t_eval, outs) for a, d in outs]
+        for o in res:
+            print(f"  {label:26s} max horizontal {o['max_h']:8.2f} m; max roll {o['max_roll']:.3f} pitch "
+                  f"{o['max_pitch']:.3f} heading {o['max_heading']:.3f} deg; recovery position "
+                  f"{o['pos_rec']:.2f} s (threshold {o['pos_thr']:.2f} m) [{o['pos_rec_run']:.2f} s, "
+                  f"{o['run_thr']:.2f} m], attitude {o['att_rec']:.2f} s")
+        if len(res) > 1:
+            med = {k: float(np.nanmedian([o[k] for o in res])) for k in res[0]}
+            print(f"  {label:26s} MEDIAN of {len(res)}: max horizontal {med['max_h']:.2f} m; recovery "
+                  f"position {med['pos_rec']:.2f} s [{med['pos_rec_run']:.2f} s], "
+                  f"attitude {med['att_rec']:.2f} s")
 
 
 if __name__ == "__main__":

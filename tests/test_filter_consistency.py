@@ -86,25 +86,31 @@ def test_full_filter_nees_is_inside_its_bounds_by_default(sim_drive) -> None:
     nees, n = _nees(sol, truth, init.time_s + 200.0)
     lo, hi = chi2_mean_bounds(6, n, 0.95)
     assert n == 40 and lo == pytest.approx(4.97, abs=0.01) and hi == pytest.approx(7.12, abs=0.01)
-    assert lo <= nees <= hi, nees                 # 6.37 measured
-    # the alternative: GNSS error states with a small position random walk, also consistent
-    gb = load_config(overrides={"ins_gnss": {"estimate_gnss_bias": True, "position_psd_m2ps": 0.001}})
-    sol_gb = _run_sim(InsGnssMode(gb, init, "full", metadata=rec.metadata), rec, init.time_s)
-    nees_gb, _ = _nees(sol_gb, truth, init.time_s + 200.0)
-    assert lo <= nees_gb <= hi, nees_gb          # 6.08 measured
+    # the default: GNSS error states (zero-mean Gauss-Markov, running estimate decaying with it)
+    assert mode.active[18:21].tolist() == [1.0, 1.0, 1.0] and mode.gnss_corr_std == 0.0
+    assert lo <= nees <= hi, nees                 # 6.88 measured
+    # the alternatives, also consistent: GNSS error states with a small position random walk, and
+    # no GNSS error states with the correlated error as a consider term (the previous default)
+    alt = {}
+    for label, over in (("psd", {"position_psd_m2ps": 0.001}), ("consider", {"estimate_gnss_bias": False})):
+        cfg = load_config(overrides={"ins_gnss": over})
+        alt[label] = _run_sim(InsGnssMode(cfg, init, "full", metadata=rec.metadata), rec, init.time_s)
+        nees_alt, _ = _nees(alt[label], truth, init.time_s + 200.0)
+        assert lo <= nees_alt <= hi, (label, nees_alt)   # psd 6.30, consider 6.37 measured
     # the consider terms change only the reported sigmas, not the solution
-    assert np.array_equal(sol["lat_rad"], _run_sim(InsGnssMode(load_config(overrides={"ins_gnss": {
-        "consider_gnss_correlated_error": False, "imu_body_misalignment_mrad": 0.0}}), init, "full",
-        metadata=rec.metadata), rec, init.time_s)["lat_rad"])
-    # the previous defaults (no consider terms) were over-confident by ~5x on the same data
-    old = load_config(overrides={"ins_gnss": {"consider_gnss_correlated_error": False,
-                                              "imu_body_misalignment_mrad": 0.0}})
-    sol_old = _run_sim(InsGnssMode(old, init, "full", metadata=rec.metadata), rec, init.time_s)
+    bare = {"estimate_gnss_bias": False, "consider_gnss_correlated_error": False,
+            "imu_body_misalignment_mrad": 0.0}
+    sol_old = _run_sim(InsGnssMode(load_config(overrides={"ins_gnss": bare}), init, "full",
+                                   metadata=rec.metadata), rec, init.time_s)
+    assert np.array_equal(alt["consider"]["lat_rad"], sol_old["lat_rad"])
+    # the defaults before the consider terms (no GNSS states) were over-confident by ~5x
     nees_old, _ = _nees(sol_old, truth, init.time_s + 200.0)
     assert nees_old > 3.0 * hi                     # 29 measured
     # the consider terms: roll/pitch sigmas at least 0.25 mrad, position sigmas at least 0.3 m
-    late = sol["time_s"] > init.time_s + 200.0
-    assert np.min(sol["roll_std_rad"][late]) >= 0.25e-3 and np.min(sol["pos_std_e_m"][late]) >= 0.3
+    late = alt["consider"]["time_s"] > init.time_s + 200.0
+    assert np.min(alt["consider"]["roll_std_rad"][late]) >= 0.25e-3
+    assert np.min(alt["consider"]["pos_std_e_m"][late]) >= 0.3
+    assert np.min(sol["roll_std_rad"][late]) >= 0.25e-3
 
 
 # ---- vehicle type and the non-holonomic constraint --------------------------------------------

@@ -228,6 +228,9 @@ class FusionMode:
         # without GNSS error states the position follows the GNSS correlated error: a consider term
         self.gnss_corr_std = (corr if estimator == "full" and not gnss_states
                               and ig["consider_gnss_correlated_error"] else 0.0)
+        # with the GNSS error states, a fix's own 1-sigma (white + correlated parts, as receivers
+        # report it) keeps only its white part in R: the correlated part is the states' job
+        self.gnss_corr_var = corr ** 2 if gnss_states else 0.0
         self.cfg = cfg
         self.gates = gate_thresholds(ig["gate_probability"], 6)
 
@@ -337,6 +340,9 @@ class FusionMode:
             gnss = np.zeros((0, 12))
         else:
             gnss = self._gnss_arrays(aids.get(channels.GNSS))
+            if self.gnss_corr_var > 0.0 and gnss.shape[0]:
+                s2 = gnss[:, 7:10] ** 2   # NaN (no std in the fix) stays NaN: the configured white std
+                gnss[:, 7:10] = np.sqrt(np.maximum(s2 - self.gnss_corr_var, 0.25 * s2))
         air = self._air_arrays(aids.get(channels.AIR))
         n_aux = int(np.ceil((t[-1] - t[0]) / max(self.cfg[K.C_AUX_DT], 1e-3))) + 2 if n else 0
         n_air = air.shape[0]
