@@ -229,3 +229,20 @@ def test_configuration_errors_are_one_line_config_errors(run) -> None:
         InsGnssMode(config(outage_mode="dead-reckoning"), init)
     with pytest.raises(ConfigError, match="lever_arm_m"):
         InsGnssMode(config(lever_arm_m=[1.0, 2.0]), init)
+
+
+def test_gnss_error_estimate_decays_with_its_gauss_markov_process() -> None:
+    # no GNSS at all for 100 s: nothing observes the GNSS-error states, so their running estimate
+    # only decays, beta(T) = beta(0) exp(-T / tau) with tau = sensors.gnss.pos_corr_time_s = 100 s,
+    # and their variance stays at the stationary sigma^2 = 0.3^2 m^2
+    run = drive(100.0, seed=3)
+    cfg = config(estimate_gnss_bias=True)
+    mode = InsGnssMode(cfg, initial_state(run), "full")
+    assert mode.active[18:21].tolist() == [1.0, 1.0, 1.0] and mode.gnss_corr_var == pytest.approx(0.09)
+    mode.bias[9:12] = [0.3, -0.2, 0.1]
+    run_mode(mode, run, drop=(0.0, 1e9))
+    span = run.imu["time_s"][-1] - run.truth[0, 0]              # 100 s of propagation
+    expected = np.array([0.3, -0.2, 0.1]) * math.exp(-span / 100.0)
+    assert mode.bias[9:12] == pytest.approx(expected, rel=2e-3)  # 0.1104, -0.0736, 0.0368 m
+    assert np.diag(mode.P)[18:21] == pytest.approx([0.09] * 3, rel=1e-6)
+    assert mode.metadata()["gnss_error_final_m"] == pytest.approx([0.11, -0.074, 0.037], abs=1.5e-3)
