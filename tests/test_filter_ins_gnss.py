@@ -246,3 +246,28 @@ def test_gnss_error_estimate_decays_with_its_gauss_markov_process() -> None:
     assert mode.bias[9:12] == pytest.approx(expected, rel=2e-3)  # 0.1104, -0.0736, 0.0368 m
     assert np.diag(mode.P)[18:21] == pytest.approx([0.09] * 3, rel=1e-6)
     assert mode.metadata()["gnss_error_final_m"] == pytest.approx([0.11, -0.074, 0.037], abs=1.5e-3)
+
+
+def test_level_error_floor_of_gnss_velocity_aiding_matches_its_closed_form() -> None:
+    # The tilt loop of the INS/GNSS filter reduced to two states, x = [dv, g psi]: dv' = g psi,
+    # psi' = ARW noise, dv measured at 10 Hz with 0.05 m/s.  Its continuous steady state is
+    # P22 = sqrt(2) q^(3/4) r^(1/4) (q = g^2 ARW^2, r = sigma_v^2 dt): 0.0123 deg for the KINS
+    # gyros (0.3 deg/sqrt(h)) -- the floor of the forward roll/pitch STD on the simulated drive,
+    # whatever else the filter does (measured there 0.0137-0.0156 deg, the filter's own 0.0139).
+    from kinsreplay.config import load_config
+    from kinsreplay.nav.kalman import discretize_diag, propagate, scalar_update
+
+    sensors = load_config()["sensors"]
+    g = 9.80665
+    q = (g * sensors["gyro"]["arw_dpsh"] / 60.0 / D) ** 2
+    sv, dt = sensors["gnss"]["vel_noise_mps"], 1.0 / sensors["gnss"]["rate_hz"]
+    F = np.array([[0.0, 1.0], [0.0, 0.0]])
+    Phi, Qd = discretize_diag(F, np.array([0.0, q]), dt)
+    P = np.diag([1.0, 1e-4])
+    x = np.zeros(2)
+    for _ in range(5000):                                  # 500 s: far past the ~4 s loop time
+        propagate(P, Phi, Qd)
+        scalar_update(x, P, np.array([1.0, 0.0]), sv * sv, 0.0)
+    closed = math.sqrt(math.sqrt(2.0) * q ** 0.75 * (sv * sv * dt) ** 0.25) / g * D
+    assert closed == pytest.approx(0.01233, abs=5e-5)
+    assert math.sqrt(P[1, 1]) / g * D == pytest.approx(closed, rel=0.02)   # 0.01228 discrete
