@@ -60,7 +60,7 @@ from kinsreplay.nav.baro_inertial import BaroInertialMode
 
 #: the documented "best" baro-inertial configuration (the AoA keys come from the aircraft)
 BEST = {"estimate_wind": True, "wind_shear_mps_per_sqrtm": 0.3, "estimate_gyro_bias": True,
-        "estimate_accel_bias": True}
+        "estimate_accel_bias": True, "attitude_rw_dpsh": 1.0, "air_velocity_std_mps": 5.0}
 
 
 def _run_with_mag(mode: Any, rec: Any, start_s: float, block_s: float = 10.0) -> tuple[np.ndarray, float]:
@@ -120,11 +120,14 @@ def variants(config: dict[str, Any]) -> dict[str, dict[str, Any]]:
             "+wind+aoa": dict(aoa, estimate_wind=True), "best": dict(aoa, **BEST)}
 
 
-def one_run(seed: int, duration: float | None, drift_dph: float | None) -> dict[str, Any]:
+def one_run(seed: int, duration: float | None, drift_dph: float | None,
+            gust_follow_s: list[float] | None = None) -> dict[str, Any]:
     """Simulate one flight and run every mode on it; per-mode (mean, STD) of roll and pitch, deg."""
     config = load_config()
     if drift_dph is not None:
         config["sensors"]["gyro"]["bias_instability_dph"] = float(drift_dph)
+    if gust_follow_s:
+        config["simulation"]["flight"]["gust_follow_s"] = list(gust_follow_s)
     rec = fc.simulate("flight", seed, duration, config)
     truth = rec.channels[channels.TRUTH]
     init, how = fc.initial_state(rec, copy.deepcopy(config))
@@ -197,6 +200,9 @@ def main() -> None:
     ap.add_argument("--seeds", default="1", help="comma-separated seeds (default 1)")
     ap.add_argument("--seed", type=int, default=None, help="one seed (overrides --seeds)")
     ap.add_argument("--duration", type=float, default=None, help="s (default: the whole flight)")
+    ap.add_argument("--gust-follow", default="",
+                    help="tau_h,tau_v s: the aircraft follows the gusts (simulation.flight.gust_follow_s; "
+                         "default: the shipped frozen path)")
     ap.add_argument("--drift", default="",
                     help="comma-separated sensors.gyro.bias_instability_dph rows, deg/h "
                          "(default: as shipped)")
@@ -210,12 +216,16 @@ def main() -> None:
           f"best = {BEST} + the aircraft's angle-of-attack curve")
     rows: list[float | None] = [float(v) for v in args.drift.split(",") if v] or [None]
     for drift in rows:
-        runs = [one_run(s, args.duration, drift) for s in seeds]
+        follow = [float(v) for v in args.gust_follow.split(",") if v] or None
+        runs = [one_run(s, args.duration, drift, follow) for s in seeds]
         shipped = config["sensors"]["gyro"]["bias_instability_dph"]
         label = (f"gyro Gauss-Markov in-run bias {drift:g} deg/h" if drift is not None
                  else f"as shipped (gyro Gauss-Markov in-run bias {shipped:g} deg/h)")
         if drift is not None and drift == shipped:
             label += " = as shipped"
+        if follow:
+            label += (f"; the aircraft follows the gusts (tau {follow[0]:g} s horizontal, "
+                      f"{follow[1]:g} s vertical)")
         print(f"initial state: {runs[0]['init']}")
         report(runs, label)
 

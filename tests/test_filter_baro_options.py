@@ -89,3 +89,33 @@ def test_gyro_bias_states_estimate_the_horizontal_gyro_biases_in_turns() -> None
     assert rms["paper"][0] > 0.1 and rms["paper"][1] > 0.1
     for i in range(2):
         assert rms["bias"][i] < 0.6 * rms["paper"][i]
+
+
+
+def test_optional_gust_follow_moves_the_flight_by_the_lagged_gusts() -> None:
+    # simulation.flight.gust_follow_s (a benchmark sensitivity row; absent = the shipped frozen
+    # path, so every recording is unchanged)
+    from kinsreplay.sim.flight import flight_trajectory
+    from kinsreplay.sim.noise import first_order_lag
+
+    cfg = load_config()
+    c = cfg["simulation"]["flight"]
+    assert "gust_follow_s" not in c
+    c["wind_speed_mps"] = 0.0            # the air mass is then the gusts alone (times the boundary layer)
+    frozen = flight_trajectory(cfg, 200.0)
+    assert "gust_follow_s" not in frozen.info
+    c["gust_follow_s"] = [10.0, 0.5]
+    moved = flight_trajectory(cfg, 200.0)
+    assert np.array_equal(moved.angles, frozen.angles) and np.array_equal(moved.wind_ned, frozen.wind_ned)
+    rate = cfg["simulation"]["knot_rate_hz"]
+    expected = np.column_stack([first_order_lag(frozen.wind_ned[:, i], tau, 1.0 / rate)
+                                for i, tau in ((0, 10.0), (1, 10.0), (2, 0.5))])
+    dv = moved.v_design - frozen.v_design
+    assert np.max(np.abs(dv - expected)) < 1e-12
+    aloft = slice(int(150 * rate), None)
+    # heave (0.5 s) follows most of the 1 m/s, 3 s gusts; the horizontal response (10 s) less
+    assert 0.6 < np.std(dv[aloft, 2]) / np.std(frozen.wind_ned[aloft, 2]) < 1.0
+    assert np.std(dv[aloft, 0]) < 0.6 * np.std(frozen.wind_ned[aloft, 0])
+    with pytest.raises(ValueError, match="gust_follow_s"):
+        c["gust_follow_s"] = [0.0, 1.0]
+        flight_trajectory(cfg, 200.0)

@@ -23,7 +23,9 @@ first-order Gauss-Markov per axis (``turbulence_mps``, ``turbulence_time_s``; a 
 ``turbulence_seed``, so the truth does not depend on the sensors' seed), growing with the
 boundary layer like the wind; the aircraft flies its path relative to the mean wind, so the
 gusts show as changes of the true angle of attack, sideslip and airspeed (the simplest
-frozen-path gust response).  The descent's glide angle is solved so that the touchdown is at
+frozen-path gust response; the optional ``gust_follow_s`` key, absent from the shipped
+configuration, lets the aircraft also follow the gusts through first-order lags, so they move
+it and show in the accelerometers).  The descent's glide angle is solved so that the touchdown is at
 the runway height.
 
 Longer durations insert holding circuits before the descent; shorter ones cut the flight.
@@ -38,7 +40,7 @@ from typing import Any
 import numpy as np
 from scipy.optimize import brentq
 
-from kinsreplay.sim.noise import gauss_markov
+from kinsreplay.sim.noise import first_order_lag, gauss_markov
 from kinsreplay.sim.trajectory import Trajectory
 
 G_STD = 9.80665
@@ -232,6 +234,19 @@ def flight_trajectory(config: dict[str, Any], duration_s: float | None = None) -
     gust_rng = np.random.default_rng(int(c["turbulence_seed"]))
     gust = gauss_markov(gust_rng, n, c["turbulence_mps"], c["turbulence_time_s"], 1.0 / rate, 3)
     air_mass = wind + shape[:, None] * gust
+    # optional, not in the shipped scenario (key absent = the frozen path above, every recording
+    # unchanged): ``gust_follow_s = [tau_h, tau_v]`` lets the aircraft follow the gusts with a
+    # first-order lag per axis -- horizontal (drag and side force) and vertical (heave) response
+    # times, s -- so the gusts also move it (translation, attitude unchanged) and show in the
+    # accelerometers, as in real turbulence; the air-relative velocity keeps the rest of the gust
+    follow_s = c.get("gust_follow_s")
+    if follow_s is not None:
+        tau_h, tau_v = (float(x) for x in follow_s)
+        if not (tau_h > 0.0 and tau_v > 0.0):
+            raise ValueError(f"simulation.flight.gust_follow_s must be two positive times, got {follow_s}")
+        follow = np.column_stack([first_order_lag(shape * gust[:, i], tau, 1.0 / rate)
+                                  for i, tau in ((0, tau_h), (1, tau_h), (2, tau_v))])
+        v_design = v_design + follow
     angles = np.column_stack([chi, gamma, mu, beta, alpha])
     keep = t <= end + 1e-9
     phases = "; ".join(f"{t0:.0f} {name}" for t0, name in prof.names if t0 <= end)
@@ -241,5 +256,7 @@ def flight_trajectory(config: dict[str, Any], duration_s: float | None = None) -
             "wind": f"{c['wind_speed_mps']} m/s from {c['wind_from_deg']} deg aloft",
             "turbulence": f"{c['turbulence_mps']} m/s 1-sigma per axis, {c['turbulence_time_s']} s, "
                           f"seed {c['turbulence_seed']}"}
+    if follow_s is not None:
+        info["gust_follow_s"] = f"{tau_h:g} horizontal, {tau_v:g} vertical"
     return Trajectory(t[keep], v_design[keep], angles[keep], math.radians(c["start_lat_deg"]),
                       math.radians(c["start_lon_deg"]), c["start_alt_m"], air_mass[keep], "flight", info)
