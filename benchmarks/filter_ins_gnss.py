@@ -36,6 +36,7 @@ from __future__ import annotations
 
 import argparse
 import copy
+import tomllib
 
 import numpy as np
 
@@ -135,12 +136,18 @@ def main() -> None:
     ap.add_argument("--outages", type=int, default=1,
                     help="number of 60 s outages, every --outage-spacing s from --outage-at (default 1)")
     ap.add_argument("--outage-spacing", type=float, default=300.0, help="s between outage starts")
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                    help="override an ins_gnss key for every run (TOML value), e.g. nhc_pitch_per_g_deg=0")
     ap.add_argument("--white-gnss", action="store_true",
                     help="the issue's conditions: white GNSS position noise only (pos_corr_sigma_m = 0)")
     args = ap.parse_args()
     base = load_config()
     if args.white_gnss:
         base["sensors"]["gnss"]["pos_corr_sigma_m"] = 0.0
+    for item in args.set:
+        key, _, value = item.partition("=")
+        base["ins_gnss"][key.strip()] = tomllib.loads(f"v = {value}")["v"]
+        print(f"ins_gnss.{key.strip()} = {base['ins_gnss'][key.strip()]!r} (--set)")
     rec = fc.simulate("drive", args.seed, args.duration, base)
     truth = rec.channels[channels.TRUTH]
     dur = float(rec.metadata["simulation"]["duration_s"])

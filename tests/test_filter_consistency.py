@@ -88,7 +88,7 @@ def test_full_filter_nees_is_inside_its_bounds_by_default(sim_drive) -> None:
     assert n == 40 and lo == pytest.approx(4.97, abs=0.01) and hi == pytest.approx(7.12, abs=0.01)
     # the default: GNSS error states (zero-mean Gauss-Markov, running estimate decaying with it)
     assert mode.active[18:21].tolist() == [1.0, 1.0, 1.0] and mode.gnss_corr_std == 0.0
-    assert lo <= nees <= hi, nees                 # 6.88 measured
+    assert lo <= nees <= hi, nees                 # 6.77 measured
     # the alternatives, also consistent: GNSS error states with a small position random walk, and
     # no GNSS error states with the correlated error as a consider term (the previous default)
     alt = {}

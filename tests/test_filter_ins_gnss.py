@@ -271,3 +271,22 @@ def test_level_error_floor_of_gnss_velocity_aiding_matches_its_closed_form() -> 
     closed = math.sqrt(math.sqrt(2.0) * q ** 0.75 * (sv * sv * dt) ** 0.25) / g * D
     assert closed == pytest.approx(0.01233, abs=5e-5)
     assert math.sqrt(P[1, 1]) / g * D == pytest.approx(closed, rel=0.02)   # 0.01228 discrete
+
+
+def test_nonholonomic_vertical_noise_follows_the_suspension_pitch() -> None:
+    # the body pitches 20 deg/g on its suspension (exaggerated, so the effect is sharp) while the
+    # velocity keeps the road's direction: the body-vertical velocity is not zero while the speed
+    # changes, and a constant-noise NHC turns that into pitch error, which drives the along-track
+    # error in a 60 s GNSS outage.  ins_gnss.nhc_pitch_per_g_deg = 20 grows the vertical noise by
+    # V * 20 deg/g * |a_x| / g and keeps it out.
+    run = drive(300.0, seed=4, pitch_per_g_deg=20.0)
+    res = {}
+    for k in (0.0, 20.0):
+        mode = InsGnssMode(config(nhc_pitch_per_g_deg=k), initial_state(run), "full",
+                           metadata={"simulation": {"scenario": "drive"}})
+        sol, *_ = run_mode(mode, run, drop=(60.0, 120.0))
+        e = errors(sol, run)
+        w = (e["t"] >= 60.0) & (e["t"] < 120.0)
+        res[k] = (float(np.max(e["hor"][w])), float(np.std(e["pitch"][e["t"] > 100.0]) * D))
+    assert res[0.0][0] == pytest.approx(2.71, abs=0.1) and res[20.0][0] == pytest.approx(1.49, abs=0.1)
+    assert res[20.0][1] < 0.7 * res[0.0][1]        # pitch STD 0.022 vs 0.036 deg

@@ -35,7 +35,11 @@ class SimRun:
 def drive(duration_s: float = 240.0, rate_hz: float = 200.0, seed: int = 1,
           gyro_bias_dph=(30.0, -20.0, 25.0), acc_bias_mg=(0.8, -0.6, 0.5),
           arw_dpsh: float = 0.3, vrw_mpsh: float = 0.05, gnss_pos_std: float = 1.5,
-          gnss_vel_std: float = 0.05, still_s: float = 20.0, gyro_scale_ppm=(0.0, 0.0, 0.0)) -> SimRun:
+          gnss_vel_std: float = 0.05, still_s: float = 20.0, gyro_scale_ppm=(0.0, 0.0, 0.0),
+          pitch_per_g_deg: float = 0.0) -> SimRun:
+    """``pitch_per_g_deg``: body pitch on the suspension per g of longitudinal acceleration
+    (squat and dive; the velocity keeps the road's direction, so the body-vertical velocity is
+    no longer zero while the speed changes)."""
     rng = np.random.default_rng(seed)
     dt = 1.0 / rate_hz
     t = np.arange(0.0, duration_s + dt / 2, dt)
@@ -50,7 +54,8 @@ def drive(duration_s: float = 240.0, rate_hz: float = 200.0, seed: int = 1,
                          -speed * np.sin(pitch)])
     lat0, lon0, h0 = 55.4 * DEG, 43.8 * DEG, 150.0
     lat, lon, h = positions_from_velocity(t, v, lat0, lon0, h0)
-    q = euler_to_quat_array(roll, pitch, heading)
+    body_pitch = pitch + pitch_per_g_deg * DEG * np.gradient(speed, dt) / 9.80665
+    q = euler_to_quat_array(roll, body_pitch, heading)
     dth, dv = increments_from_trajectory(t, q, v, lat, lon, h)
     bg = np.asarray(gyro_bias_dph) * DPH
     ba = np.asarray(acc_bias_mg) * MG
@@ -86,7 +91,7 @@ def drive(duration_s: float = 240.0, rate_hz: float = 200.0, seed: int = 1,
     g["vel_std_mps"] = gnss_vel_std
     g["fix_type"] = 1
     g["num_sats"] = 12
-    truth = np.column_stack([t, lat, lon, h, v, roll, pitch, heading])
+    truth = np.column_stack([t, lat, lon, h, v, roll, body_pitch, heading])
     return SimRun(truth, imu, g, bg, ba)
 
 

@@ -124,7 +124,8 @@ C_AOA_PER_G = 45
 C_AOA_VREF = 46
 C_Q_WIND = 47
 C_Q_WIND_H = 48  # wind random walk per metre of height change, m^2/s^2 per m (wind shear)
-N_CFG = 49
+C_NHC_PITCH_G = 49  # suspension pitch per g of longitudinal acceleration, rad (NHC vertical noise)
+N_CFG = 50
 
 # misc indices
 M_T_LAST_GNSS = 0
@@ -157,6 +158,7 @@ M_AIR_TAS = 33
 M_AIR_H = 34
 M_AIR_USED = 35
 M_LAST_FZ = 36
+M_LAST_FX = 37
 N_MISC = 40
 
 SOL_COLS = 21  # time, lat, lon, h, v(3), roll, pitch, heading, pos std(3), vel std(3), att std(3), mode, used
@@ -173,6 +175,7 @@ def _propagate(nav, P, Phi_acc, misc, cfg, active):
     f = misc[M_FSUM:M_FSUM + 3] / dt
     w = misc[M_WSUM:M_WSUM + 3] / dt
     misc[M_LAST_FZ] = f[2]
+    misc[M_LAST_FX] = f[0]
     F = system_matrix(nav, f, w, cfg[C_TAU_G], cfg[C_TAU_A], cfg[C_TAU_GB])
     for i in range(N_STATES):
         if active[i] == 0.0:
@@ -492,6 +495,14 @@ def filter_block(t, dt, gyro, acc, gnss, air, nav, prev, P, bias, active, misc, 
                     misc[M_N_REJ_OTHER] += 1.0
             elif cfg[C_NHC] != 0.0 and speed >= cfg[C_NHC_MIN_SPEED]:
                 m = nonholonomic(nav, cfg[C_NHC_STD], y, H, r)
+                if cfg[C_NHC_PITCH_G] != 0.0:
+                    # braking and accelerating pitch the body on its suspension: the body-vertical
+                    # velocity is then V * pitch_per_g * a_x / g, not 0 -- added to its noise
+                    # (a_x = f_x + g C[2, 0]: body-x acceleration from the last interval's f)
+                    c20 = 2.0 * (nav[1] * nav[3] - nav[0] * nav[2])
+                    a_x = misc[M_LAST_FX] + misc[M_GRAVITY] * c20
+                    dv_nhc = speed * cfg[C_NHC_PITCH_G] * abs(a_x) / 9.80665
+                    r[1] += dv_nhc * dv_nhc
                 ok, n_inn, n_ev = _update(tk, SRC_NHC, m, y, H, r, x, P, active, gates, cfg, misc, True,
                                           inn, n_inn, ev, n_ev)
                 if ok:

@@ -207,6 +207,7 @@ class FusionMode:
         cfg[K.C_NHC] = float(self.nhc_wanted and self.vehicle == "ground")
         cfg[K.C_NHC_STD] = ig["nhc_std_mps"]
         cfg[K.C_NHC_MIN_SPEED] = ig["nhc_min_speed_mps"]
+        cfg[K.C_NHC_PITCH_G] = ig["nhc_pitch_per_g_deg"] * DEG
         cfg[K.C_ZUPT] = float(ig["zupt_enabled"])
         cfg[K.C_ZUPT_STD] = ig["zupt_std_mps"]
         cfg[K.C_ZUPT_SPEED] = ig["zupt_speed_mps"]
