@@ -14,12 +14,17 @@ position, velocity, attitude errors, gyro and accelerometer biases (first-order 
 process noise from ``[sensors.gyro]``/``[sensors.accel]``), gyro scale-factor errors and the
 time-correlated GNSS position error (both optional, on by default: 21 states), GNSS position
 with antenna lever arm and velocity (R from each fix's ``pos_std_*``/``vel_std_mps`` when
-present), the non-holonomic constraint for ground vehicles (``ins_gnss.vehicle``; Groves
-sec. 15.4.1), zero-velocity updates when standing still, chi-square gating.  The reported
-1-sigmas include two "consider" terms the solution follows but the filter does not estimate
-(Schmidt's consider covariance, here added to the outputs only): the GNSS time-correlated
-position error when its states are off (``consider_gnss_correlated_error``) and the IMU-to-body
-misalignment on attitude (``imu_body_misalignment_mrad``); with them the NEES is consistent.
+present; with the GNSS-error states only the white part of the fix's 1-sigma), the
+non-holonomic constraint for ground vehicles (``ins_gnss.vehicle``; Groves sec. 15.4.1; its
+vertical noise grows with the suspension pitch while braking and accelerating,
+``nhc_pitch_per_g_deg``), zero-velocity updates when standing still, chi-square gating.  The
+GNSS error is a zero-mean Gauss-Markov process, so its running estimate decays with
+``exp(-dt / tau)`` between updates (the sensor-bias estimates are held: a turn-on constant
+plus Gauss-Markov).  The reported 1-sigmas include two "consider" terms the solution follows
+but the filter does not estimate (Schmidt's consider covariance, here added to the outputs
+only): the GNSS time-correlated position error when its states are off
+(``consider_gnss_correlated_error``) and the IMU-to-body misalignment on attitude
+(``imu_body_misalignment_mrad``); with them the NEES is consistent.
 
 GNSS outages: after ``gnss_timeout_s`` without a fix the solution runs free-inertial (mode 3)
 or, with ``outage_mode = "baro-inertial"`` and ``/air`` recorded, baro-inertial (mode 1: the
