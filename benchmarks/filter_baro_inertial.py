@@ -26,10 +26,15 @@ TAS along body x, wind as measurement error); ``+aoa``: the optional angle-of-at
 the simulated aircraft's lift curve (``simulation.flight.aoa_*``); ``+wind``: the wind states
 (``estimate_wind``); ``best``: :data:`BEST` -- wind states with the wind-shear random walk
 (``wind_shear_mps_per_sqrtm`` 0.3), the angle-of-attack model and the residual gyro and
-accelerometer bias states (``estimate_gyro_bias``, ``estimate_accel_bias``), chosen on seeds 1-3
-of the shipped flight (shear 0 / 0.1 / 0.2 / 0.3 / 0.5 m/s/sqrt(m) gave mean STD ratios roll
+accelerometer bias states (``estimate_gyro_bias``, ``estimate_accel_bias``), attitude noise
+1 deg/sqrt(h) and air-velocity sigma 5 m/s, chosen on seeds 1-3 of the shipped flight: with the
+default Q/R, shear 0 / 0.1 / 0.2 / 0.3 / 0.5 m/s/sqrt(m) gave mean STD ratios roll
 1.8 / 2.0 / 2.3 / 2.7 / 3.3, pitch 1.6 / 2.0 / 2.1 / 2.1 / 2.1, but 2.2 / 2.3 / 2.3 / 2.2 / 2.0 and
-2.6 / 2.8 / 2.5 / 2.4 / 2.2 with 100 deg/h Gauss-Markov drift, so the middle value).
+2.6 / 2.8 / 2.5 / 2.4 / 2.2 with 100 deg/h Gauss-Markov drift, so the middle value; then a grid
+of attitude noise 0.5 / 1 / 3 deg/sqrt(h) x air-velocity sigma 3 / 5 / 10 m/s x shear 0.2 / 0.3
+(3.7 / 2.2 on seeds 1-3 for the choice; 3.7 / 2.9 on the unseen seeds 4-6; at 45 deg/h drift
+every grid point gave 1.4-2.0).  A heading state (psi_D), tried too, changed the STDs by
+< 0.01 deg and is not offered.
 
 ``--drift``: the sensitivity to the gyros' in-run drift.  Each value is
 ``sensors.gyro.bias_instability_dph``, the 1-sigma of the simulated first-order Gauss-Markov
@@ -41,7 +46,30 @@ gyro error after the start-up write-off b0 (the paper's "in-run drift after comp
 60 / 100 deg/h gave 28-38 / 64-75 / 114-156 / 190-264 deg/h, so 45 is about the paper's
 100 deg/h class.
 
-Results: see the README section "Filters" (the table there is this benchmark's output).
+``--gust-follow tau_h,tau_v``: the optional ``simulation.flight.gust_follow_s`` (absent from the
+shipped configuration): the aircraft also follows the gusts through first-order lags (horizontal
+and vertical response times, s), so turbulence moves it and shows in the accelerometers as in
+real flight; the shipped flight keeps the frozen path (gusts change only the air data).
+
+Results (2026-12-14, seeds 1-6, whole flight; mean of the per-seed STD ratios relay / KF, roll
+and pitch, worst seed in brackets):
+
+==========================================  ========================  ========================
+flight                                      paper-faithful KF        best KF
+==========================================  ========================  ========================
+as shipped (drift after b0 16-48 deg/h)     1.40 (1.30), 1.07 (0.95)  3.70 (2.47), 2.57 (1.46)
+Gauss-Markov 25 deg/h (18-79 deg/h)         1.37, 1.06                2.54, 2.14
+Gauss-Markov 45 deg/h (36-120 deg/h)        1.34, 1.06                1.86, 1.76
+Gauss-Markov 100 deg/h (85-264 deg/h)       1.35, 1.34                1.80, 1.97
+as shipped + gust following 10 s / 0.5 s    1.65, 1.51                4.02 (2.80), 3.53 (1.70)
+45 deg/h + gust following                   2.06, 2.75                2.81, 4.44 (1.57)
+==========================================  ========================  ========================
+
+Relay STDs roll / pitch: 0.41 / 0.29, 0.42 / 0.30, 0.45 / 0.32, 0.69 / 0.56, 0.48 / 0.40,
+0.75 / 0.81 deg; best KF as shipped 0.13 / 0.12 deg.  |mean| ratios of the best KF as shipped
+9.0 / 1.5 (the relay's pitch mean is 0.02 deg).  So >= 3x is reached for the roll STD as
+shipped and for both STDs with gust following (means over seeds), never on every seed, and not
+by the paper-faithful filter.  The README section "Filters" explains why, with the numbers.
 """
 
 from __future__ import annotations
