@@ -49,7 +49,10 @@ gyro error after the start-up write-off b0 (the paper's "in-run drift after comp
 ``--gust-follow tau_h,tau_v``: the optional ``simulation.flight.gust_follow_s`` (absent from the
 shipped configuration): the aircraft also follows the gusts through first-order lags (horizontal
 and vertical response times, s), so turbulence moves it and shows in the accelerometers as in
-real flight; the shipped flight keeps the frozen path (gusts change only the air data).
+real flight; the shipped flight keeps the frozen path (gusts change only the air data).  The
+rows use 10 s horizontal (drag and side-force response, m / (rho S V C_D) is 10-20 s for a light
+aircraft) and 0.5 s vertical (heave, 2 m / (rho S V C_L_alpha) ~ 0.2-0.5 s): with the 1 m/s, 3 s
+gusts the vertical accelerations are ~0.3 m/s^2 RMS, "light turbulence".
 
 Results (2026-12-14, seeds 1-6, whole flight; mean of the per-seed STD ratios relay / KF, roll
 and pitch, worst seed in brackets):
