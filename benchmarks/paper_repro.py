@@ -152,31 +152,86 @@ def _per_seed(frame: Any, col: str, absolute: bool) -> Any:
     return v.abs() if absolute else v
 
 
+def _airborne_attitude(path: Path, min_tas_mps: float, max_pitch_deg: float = 60.0) -> dict[str, float]:
+    """Signed mean and STD (deg) of the roll and pitch errors of one replay output (``/nav/error``
+    against ``/truth``) while airborne (truth speed above ``min_tas_mps``) and away from the
+    vertical (|truth pitch| < ``max_pitch_deg``, where Euler roll is defined): the evaluation of
+    ``benchmarks/filter_baro_inertial.py``, applied to the CLI's outputs."""
+    from kinsreplay.store import McapReader
+
+    with McapReader(path) as r:
+        err, truth = r.read("/nav/error"), r.read("/truth")
+    t = err["time_s"]
+    speed = np.hypot(np.hypot(truth["vn_mps"], truth["ve_mps"]), truth["vd_mps"])
+    sel = ((np.interp(t, truth["time_s"], speed) > min_tas_mps)
+           & (np.abs(np.interp(t, truth["time_s"], truth["pitch_rad"])) < math.radians(max_pitch_deg))
+           & np.isfinite(err["roll_rad"]) & np.isfinite(err["pitch_rad"]))
+    out = {"evaluated_s": float(np.sum(np.diff(t)[sel[1:]]))}
+    for ax in ("roll", "pitch"):
+        e = np.degrees(err[f"{ax}_rad"][sel])
+        out[f"{ax}_mean"] = float(np.mean(e)) if e.size else math.nan
+        out[f"{ax}_std"] = float(np.std(e)) if e.size else math.nan
+    return out
+
+
+def _airborne_by_seed(frame: Any, keep: Path, min_tas_mps: float) -> dict[int, dict[str, float]]:
+    """:func:`_airborne_attitude` of each successful run of ``frame`` kept in ``keep``, by seed."""
+    return {int(r.seed): _airborne_attitude(keep / f"run{int(r.job)}.mcap", min_tas_mps)
+            for r in frame.itertuples()}
+
+
 def section_baro(params: dict, seeds: int, workers: int, work: Path) -> list[dict[str, Any]]:
-    """Baro-inertial KF vs relay correction on a maneuvering flight: ratios of mean and STD."""
+    """Baro-inertial KF vs relay correction on a maneuvering flight: ratios of mean and STD.
+
+    Evaluated against the simulator's truth while airborne with |pitch| < 60 deg (Euler roll is
+    ill-defined through the loops' vertical), the paper's reference being the aircraft's main
+    INS; the whole-recording ratios (alignment, taxi and loops included) are kept in the note.
+    Best = the optional configuration of ``benchmarks/filter_baro_inertial.py`` (``BEST``: wind
+    states with shear noise, residual bias states, the angle-of-attack model set to the
+    simulated aircraft's lift curve)."""
+    import tomli_w
+
+    from benchmarks.filter_baro_inertial import variants
+    from kinsreplay.config import load_config
+
+    config = load_config()
+    min_tas = float(config["baro_inertial"]["min_tas_mps"])
     rec = f"sim:flight:{params['flight_s']:g}"
-    frame = batch(rec, "autonomous,baro-inertial", seeds, workers, work, "baro")
-    # best: the same flights (same seeds, so the same sensor errors) with the wind estimated
-    wind_cfg = work / "baro-wind.toml"
-    wind_cfg.write_text("[baro_inertial]\nestimate_wind = true\n")
-    wind = batch(rec, "baro-inertial", seeds, workers, work, "baro_wind", ["--config", str(wind_cfg)])
-    relay, kf, kf_wind = (_variant(frame, "autonomous"), _variant(frame, "baro-inertial"),
-                          _variant(wind, "baro-inertial"))
+    frame = batch(rec, "autonomous,baro-inertial", seeds, workers, work, "baro", keep=True)
+    best_cfg = work / "baro-best.toml"
+    best_cfg.write_text(tomli_w.dumps({"baro_inertial": variants(config)["best"]}))
+    best = batch(rec, "baro-inertial", seeds, workers, work, "baro_best", ["--config", str(best_cfg)],
+                 keep=True)
+    relay, kf, kf_best = (_variant(frame, "autonomous"), _variant(frame, "baro-inertial"),
+                          _variant(best, "baro-inertial"))
+    runs = (("relay", relay, "baro"), ("kf", kf, "baro"), ("best", kf_best, "baro_best"))
+    air = {name: _airborne_by_seed(f, work / keep, min_tas) for name, f, keep in runs}
+    common = sorted(set(air["relay"]) & set(air["kf"]) & set(air["best"]))
+    evaluated = _ms([air["relay"][s]["evaluated_s"] for s in common])["mean"]
     rows = []
     for ch in ("roll", "pitch"):
         for stat, label in (("mean", "mean"), ("std", "STD")):
+            def fig(name: str, seed: int, ch: str = ch, stat: str = stat) -> float:
+                v = air[name][seed][f"{ch}_{stat}"]
+                return abs(v) if stat == "mean" else v
+            ratio = [fig("relay", s) / max(fig("kf", s), 1e-9) for s in common]
+            ratio_b = [fig("relay", s) / max(fig("best", s), 1e-9) for s in common]
             col = f"{ch}_deg_{stat}"
-            r, k, kw = (_per_seed(f, col, stat == "mean") for f in (relay, kf, kf_wind))
-            ratio = (r / np.maximum(k, 1e-9)).dropna().to_numpy()
-            ratio_w = (r / np.maximum(kw, 1e-9)).dropna().to_numpy()
+            absolute = stat == "mean"
+            whole = [(_per_seed(relay, col, absolute) / np.maximum(_per_seed(f, col, absolute), 1e-9))
+                     .dropna().to_numpy() for f in (kf, kf_best)]
             what = f"relay / baro-inertial KF, {ch} {label}" + (" (of abs. values)" if stat == "mean" else "")
             rows.append(row(f"baro_ratio_{ch}_{stat}", what, "x",
-                            "2.3-6.3 (mean), 2.5-6.5 (STD)", _ms(ratio), _ms(ratio_w),
+                            "2.3-6.3 (mean), 2.5-6.5 (STD)", _ms(ratio), _ms(ratio_b),
                             f"simulated maneuvering flight (8 m/s wind, turbulence), "
-                            f"{params['flight_s']:g} s, "
-                            f"per-seed ratio; best = KF with wind states (baro_inertial.estimate_wind); "
-                            f"relay {ch} {label} {_ms(r)['mean']:.3g} deg, KF {_ms(k)['mean']:.3g} deg, "
-                            f"KF+wind {_ms(kw)['mean']:.3g} deg"))
+                            f"{params['flight_s']:g} s, against truth while airborne with "
+                            f"|pitch| < 60 deg ({evaluated:.0f} s per run), "
+                            f"per-seed ratio; best = benchmarks/filter_baro_inertial.py BEST; "
+                            f"relay {ch} {label} {_ms([fig('relay', s) for s in common])['mean']:.3g} deg, "
+                            f"KF {_ms([fig('kf', s) for s in common])['mean']:.3g} deg, "
+                            f"best {_ms([fig('best', s) for s in common])['mean']:.3g} deg; "
+                            f"over the whole recording (loops included): "
+                            f"{_ms(whole[0])['mean']:.2f}x / {_ms(whole[1])['mean']:.2f}x"))
     return rows
 
 
