@@ -1,7 +1,9 @@
 """INS/GNSS filter accuracy on the simulated KINS drive: forward, smoothed, 60 s outage.
 
 Run as ``.venv/bin/python -m benchmarks.filter_ins_gnss [--seed N] [--duration S] [--outage-at S]
-[--white-gnss]``.
+[--outages N] [--outage-spacing S] [--white-gnss] [--set KEY=VALUE ...]`` (``--set``: an
+``ins_gnss`` key for every run, e.g. ``nhc_pitch_per_g_deg=0``).  The README figures:
+``--seed 1|2|3 --outages 5`` with and without ``--white-gnss``.
 
 Two GNSS conditions: the default simulation (1.5 m / 3 m white position noise **plus** a 0.3 m,
 100 s Gauss-Markov error per axis) and, with ``--white-gnss``, the issue's own conditions (white
@@ -20,13 +22,16 @@ sensor errors of sensors.toml, errors against /truth).  Figures printed:
 * average NEES of (north, east, down, roll, pitch, heading) from the filter's own 1-sigma
   fields (diagonal approximation), sampled every 10 s, against its 95 % chi-square bounds (the
   bounds assume independent samples; the GNSS error is correlated over 100 s, so a single run
-  scatters more than they say); runs: the defaults (vehicle "auto" = ground here: NHC on), the
-  same as an "air" vehicle (no NHC), the GNSS-error-state alternative and the previous defaults
-  (no consider terms in the reported sigmas) for comparison;
-* one 60 s GNSS outage while moving: max horizontal error and max roll/pitch/heading error in
-  the outage, position and attitude recovery times (DESIGN.md definition) for paper, full,
-  full as an "air" vehicle (no NHC), full + smoother (targets <= 3 m forward, <= 1 m smoothed,
-  position recovery <= 1 s, attitude <= 10 s);
+  scatters more than they say), also per component; runs: the defaults (GNSS error states;
+  vehicle "auto" = ground here: NHC on), the same as an "air" vehicle (no NHC), the previous
+  default (no GNSS error states, the correlated error as a consider term), GNSS states with a
+  position random walk, and the older defaults (no consider terms) for comparison;
+* 60 s GNSS outages (one at ``--outage-at``, or ``--outages N`` every ``--outage-spacing`` s):
+  max horizontal error and max roll/pitch/heading error in each, position and attitude
+  recovery times (DESIGN.md definition; position also against twice the run's own p95 with
+  GNSS, see ``_outage``) for paper, full, full as an "air" vehicle (no NHC), full without GNSS
+  states, full + smoother (targets <= 3 m forward, <= 1 m smoothed, position recovery <= 1 s,
+  attitude <= 10 s), and the medians when there are several;
 * the filter's own roll/pitch 1-sigma (RMS while moving, without the consider term) beside the
   measured STD: when they agree the filter is at the information limit of its measurements;
 * the filter's own throughput (IMU samples per second of wall time inside the mode).
