@@ -37,3 +37,22 @@ def test_px4_log_is_an_air_vehicle_and_a_drive_is_ground(tmp_path: Path) -> None
     _run("replay", str(tmp_path / "d.mcap"), "--mode", "ins-gnss", "-o", str(tmp_path / "o2.mcap"), "--quiet")
     meta = _mode_metadata(tmp_path / "o2.mcap")
     assert meta["vehicle"].startswith("ground") and meta["nhc"] is True and meta["nhc_updates"] > 100
+
+
+def test_ground_vehicle_outage_is_free_inertial_even_with_static_pressure(tmp_path: Path) -> None:
+    """A car's /air holds static pressure only: its GNSS outage runs free-inertial (mode 3, with
+    the NHC), not the baro-inertial reserve mode (mode 1), which needs the true airspeed; and
+    no barometric-height update is made."""
+    _run("simulate", "drive", "-o", str(tmp_path / "d.mcap"), "--duration", "200", "--seed", "3")
+    _run("replay", str(tmp_path / "d.mcap"), "--mode", "ins-gnss", "--gnss-outage", "150:30",
+         "-o", str(tmp_path / "o.mcap"), "--quiet")
+    with McapReader(tmp_path / "o.mcap") as r:
+        sol = r.read("/nav/solution")
+        events = r.read_messages("/replay/events")
+    meta = _mode_metadata(tmp_path / "o.mcap")
+    inside = (sol["time_s"] > 152.0) & (sol["time_s"] < 180.0)
+    assert set(sol["mode"][inside].tolist()) == {3}
+    assert 1 not in set(sol["mode"].tolist())
+    switches = [e["detail"] for e in events if e["kind"] == "mode_switch"]
+    assert switches == ["ins-gnss -> free-inertial", "free-inertial -> ins-gnss"]
+    assert meta["baro_altitude_updates"] == 0 and meta["air_velocity_updates"] == 0

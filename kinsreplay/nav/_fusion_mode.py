@@ -192,7 +192,7 @@ class FusionMode:
         if ig["outage_mode"] not in ("baro-inertial", "free-inertial"):
             raise ConfigError(f"ins_gnss.outage_mode must be 'baro-inertial' or 'free-inertial', "
                               f"got '{ig['outage_mode']}'")
-        cfg[K.C_OUTAGE_AIR] = float(ig["outage_mode"] == "baro-inertial")
+        self.outage_air_wanted = ig["outage_mode"] == "baro-inertial"
         cfg[K.C_AIR_STD] = bi["air_velocity_std_mps"]
         cfg[K.C_BARO_STD] = bi["baro_altitude_std_m"]
         cfg[K.C_AIR_DT] = bi["air_update_interval_s"]
@@ -204,7 +204,7 @@ class FusionMode:
         # first block, see resolve_vehicle), unless nhc_enabled = false
         self.nhc_wanted = bool(ig["nhc_enabled"] and estimator == "full")
         self.vehicle, self.vehicle_source = resolve_vehicle(ig["vehicle"], metadata)
-        cfg[K.C_NHC] = float(self.nhc_wanted and self.vehicle == "ground")
+        self._vehicle_switches(cfg)
         cfg[K.C_NHC_STD] = ig["nhc_std_mps"]
         cfg[K.C_NHC_MIN_SPEED] = ig["nhc_min_speed_mps"]
         cfg[K.C_NHC_PITCH_G] = ig["nhc_pitch_per_g_deg"] * DEG
@@ -298,6 +298,15 @@ class FusionMode:
         self._sol_dtype = channels.channel_dtype(channels.NAV_SOLUTION)
 
     # -- helpers -------------------------------------------------------------------------------
+    def _vehicle_switches(self, cfg: np.ndarray) -> None:
+        """What the vehicle type decides: the non-holonomic constraint (ground vehicles) and the
+        baro-inertial outage fallback (air vehicles only: the reserve mode needs the true
+        airspeed of a pitot-static system; a car's static pressure alone, with its weather and
+        elevation errors, made 60 s outages worse than free-inertial + NHC on the simulated
+        drive: 15.8 / 10.9 m against 8.2 / 2.9 m, seeds 1 and 3)."""
+        cfg[K.C_NHC] = float(self.nhc_wanted and self.vehicle == "ground")
+        cfg[K.C_OUTAGE_AIR] = float(self.outage_air_wanted and self.vehicle != "ground")
+
     def _air_arrays(self, air: np.ndarray | None) -> np.ndarray:
         if air is None or len(air) == 0:
             return np.zeros((0, 3))
@@ -331,7 +340,7 @@ class FusionMode:
         """Run the filter over one block of ``kins.Imu`` records with its aiding records."""
         if self.vehicle is None:
             self.vehicle, self.vehicle_source = resolve_vehicle("auto", None, aids)
-            self.cfg[K.C_NHC] = float(self.nhc_wanted and self.vehicle == "ground")
+            self._vehicle_switches(self.cfg)
         n = len(imu)
         t = np.ascontiguousarray(imu["time_s"], dtype=float)
         dt = np.ascontiguousarray(imu["dt_s"], dtype=float)

@@ -27,9 +27,10 @@ only): the GNSS time-correlated position error when its states are off
 (``imu_body_misalignment_mrad``); with them the NEES is consistent.
 
 GNSS outages: after ``gnss_timeout_s`` without a fix the solution runs free-inertial (mode 3)
-or, with ``outage_mode = "baro-inertial"`` and ``/air`` recorded, baro-inertial (mode 1: the
-paper's air-velocity and barometric-height updates of :mod:`kinsreplay.nav.baro_inertial` on the
-same filter); the first accepted fix switches back to mode 2.  Each switch is an event.
+or, for an air vehicle with ``outage_mode = "baro-inertial"`` and ``/air`` recorded,
+baro-inertial (mode 1: the paper's air-velocity and barometric-height updates of
+:mod:`kinsreplay.nav.baro_inertial` on the same filter); ground vehicles stay free-inertial (with
+the NHC); the first accepted fix switches back to mode 2.  Each switch is an event.
 
 The whole per-sample loop is one compiled kernel per block (:mod:`kinsreplay.nav._filter_kernels`).
 """
