@@ -229,6 +229,8 @@ def test_configuration_errors_are_one_line_config_errors(run) -> None:
         InsGnssMode(config(outage_mode="dead-reckoning"), init)
     with pytest.raises(ConfigError, match="lever_arm_m"):
         InsGnssMode(config(lever_arm_m=[1.0, 2.0]), init)
+    with pytest.raises(ConfigError, match="nhc_pitch_per_g_deg must not be negative"):
+        InsGnssMode(config(nhc_pitch_per_g_deg=-1.0), init)
 
 
 def test_gnss_error_estimate_decays_with_its_gauss_markov_process() -> None:

@@ -207,6 +207,9 @@ class FusionMode:
         self._vehicle_switches(cfg)
         cfg[K.C_NHC_STD] = ig["nhc_std_mps"]
         cfg[K.C_NHC_MIN_SPEED] = ig["nhc_min_speed_mps"]
+        for key in ("nhc_std_mps", "nhc_pitch_per_g_deg", "nhc_min_speed_mps"):
+            if not ig[key] >= 0.0:
+                raise ConfigError(f"ins_gnss.{key} must not be negative, got {ig[key]}")
         cfg[K.C_NHC_PITCH_G] = ig["nhc_pitch_per_g_deg"] * DEG
         cfg[K.C_ZUPT] = float(ig["zupt_enabled"])
         cfg[K.C_ZUPT_STD] = ig["zupt_std_mps"]
