@@ -356,7 +356,9 @@ class FusionMode:
             if self.gnss_corr_var > 0.0 and gnss.shape[0]:
                 s2 = gnss[:, 7:10] ** 2   # NaN (no std in the fix) stays NaN: the configured white std
                 gnss[:, 7:10] = np.sqrt(np.maximum(s2 - self.gnss_corr_var, 0.25 * s2))
-        air = self._air_arrays(aids.get(channels.AIR))
+        # air data feeds only the baro-inertial updates (mode 1): none for a ground vehicle in ins-gnss
+        uses_air = self.estimator == "baro" or self.cfg[K.C_OUTAGE_AIR] != 0.0
+        air = self._air_arrays(aids.get(channels.AIR) if uses_air else None)
         n_aux = int(np.ceil((t[-1] - t[0]) / max(self.cfg[K.C_AUX_DT], 1e-3))) + 2 if n else 0
         n_air = air.shape[0]
         n_inn = 2 * gnss.shape[0] + 2 * n_air + n_aux + 4
