@@ -170,9 +170,9 @@ def _stamp_ns(msg: Any, log_time: int) -> int:
 def _origin_ns(plan: Ros2Plan) -> int:
     """Earliest stamp or log time in the first 2 s of the chosen topics, floored to 1 us."""
     f, reader = _open(plan.path)
+    first_log = None
+    best = None
     try:
-        first_log = None
-        best = None
         for _s, _c, message, decoded in reader.iter_decoded_messages(topics=list(plan.chosen.values()),
                                                                     log_time_order=True):
             if first_log is None:
@@ -181,6 +181,8 @@ def _origin_ns(plan: Ros2Plan) -> int:
                 break
             t = min(_stamp_ns(decoded, message.log_time), message.log_time)
             best = t if best is None else min(best, t)
+    except Exception:  # a damaged chunk or message: the origin from what came before it;
+        pass           # read_ros2 meets the same damage and reports it as a rejection
     finally:
         f.close()
     return 0 if best is None else (best // 1000) * 1000
