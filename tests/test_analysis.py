@@ -12,6 +12,7 @@ from hypothesis import strategies as st
 
 from kinsreplay.analysis.errors import (
     ErrorStream,
+    ReferenceEpochErrors,
     interpolate_reference,
     ned_at_origins,
     solution_errors,
@@ -141,6 +142,60 @@ def test_error_stream_is_block_independent(cuts: list[int]) -> None:
 
 
 NAV_ERROR_FIELDS = ("time_s", "north_m", "east_m", "down_m", "horizontal_m", "vn_mps", "heading_rad")
+
+
+@given(st.lists(st.integers(min_value=1, max_value=400), min_size=1, max_size=8))
+def test_reference_epoch_errors_are_block_independent_and_exact(cuts: list[int]) -> None:
+    """/nav/error at the reference's epochs: a 200 Hz solution linear in time interpolated to
+    10 Hz reference epochs offset by 2.5 ms gives the known offsets (3 m north, -1.5 deg heading,
+    0.25 m/s) whatever the block cuts; epochs shared with the solution give the same errors as
+    ErrorStream (the reference interpolated to the solution instead); reference epochs outside
+    the solution's span give no row."""
+    t_sol = np.arange(2.0, 21.0, 0.005)
+    sol = _solution_from(_reference(t_sol), 3.0, -1.5)
+    t_ref = np.arange(0.0, 25.0, 0.1) + 0.0025
+    ref = _reference(t_ref)
+    stream = ReferenceEpochErrors(0.5)
+    got = []
+    edges = np.unique(np.clip(np.cumsum(cuts) * 0.05, 0, 25.0))
+    edges = np.concatenate([[0.0], edges, [26.0]])
+    for a, b in zip(edges[:-1], edges[1:], strict=True):
+        stream.push_reference(ref[(t_ref >= a) & (t_ref < b)])
+        got.append(stream.push_solution(sol[(t_sol >= a) & (t_sol < b)]))
+    got.append(stream.finish())
+    out = np.concatenate(got)
+    inside = (t_ref >= t_sol[0]) & (t_ref <= t_sol[-1])
+    np.testing.assert_array_equal(out["time_s"], t_ref[inside])
+    assert stream.reference_outside == int((~inside).sum()) and stream.reference_count == len(t_ref)
+    np.testing.assert_allclose(out["north_m"], 3.0, atol=2e-3)
+    np.testing.assert_allclose(out["east_m"], 0.0, atol=2e-3)
+    np.testing.assert_allclose(out["vn_mps"], 0.25, atol=1e-9)
+    np.testing.assert_allclose(out["heading_rad"], -1.5 * D2R, atol=1e-9)   # across the 0/360 wrap
+    np.testing.assert_allclose(out["roll_rad"], 0.0, atol=1e-12)
+    # shared epochs: the same numbers as the reference interpolated to the solution epochs
+    t2 = 5.0 + np.arange(1001) * 0.005
+    sol2 = _solution_from(_reference(t2), 3.0, -1.5)
+    ref2 = _reference(t2[::20])
+    a = ReferenceEpochErrors(0.5)
+    a.push_reference(ref2)
+    e_ref = a.push_solution(sol2)
+    b = ErrorStream(0.5)
+    b.push_reference(ref2)
+    _, e_sol = b.push_solution(sol2)
+    assert len(e_ref) == len(ref2)
+    for name in NAV_ERROR_FIELDS:
+        np.testing.assert_array_equal(e_ref[name], e_sol[name][::20])
+
+
+def test_reference_epoch_errors_nan_across_a_solution_gap() -> None:
+    t_sol = np.concatenate([np.arange(0.0, 5.0, 0.005), np.arange(7.0, 10.0, 0.005)])
+    sol = _solution_from(_reference(t_sol), 1.0, 0.0)
+    stream = ReferenceEpochErrors(1.0)
+    stream.push_reference(_reference(np.arange(0.0, 10.0, 0.5)))
+    out = stream.push_solution(sol)
+    gap = (out["time_s"] > 4.995) & (out["time_s"] < 7.0)       # 5.0, 5.5, 6.0, 6.5 s: inside the gap
+    assert gap.sum() == 4 and np.all(np.isnan(out["north_m"][gap]))
+    np.testing.assert_allclose(out["north_m"][~gap], 1.0, atol=2e-3)
 
 
 def test_channel_stats_against_numpy_and_chunking() -> None:

@@ -186,7 +186,7 @@ def test_ins_gnss_end_to_end_bounds(ins_gnss_run) -> None:
     assert stats["mode"] == "ins-gnss" and stats["estimator"] == "full"
     e = stats["errors"]
     # GNSS at 0.5 m (1 sigma) horizontal, 60 s outage included: the p95 stays within metres
-    assert e["horizontal_m"]["count"] > 40_000
+    assert 14_000 < e["horizontal_m"]["count"] <= 15_001    # one per /truth epoch (50 Hz) the solution spans
     assert e["horizontal_m"]["p95_abs"] < 30.0
     assert e["roll_deg"]["max_abs"] < 1.0 and e["pitch_deg"]["max_abs"] < 1.0
     assert abs(e["heading_deg"]["mean"]) < 2.0
@@ -282,7 +282,7 @@ def test_autonomous_end_to_end(recording: Path, tmp_path: Path) -> None:
     stats = run_replay(recording, tmp_path / "auto.mcap", _opts(mode="autonomous", against="truth"))
     e = stats["errors"]
     assert stats["mode"] == "autonomous" and stats["estimator"] is None
-    assert e["roll_deg"]["count"] > 40_000
+    assert 14_000 < e["roll_deg"]["count"] <= 15_001      # one per /truth epoch (50 Hz)
     # attitude from gyros + relay vertical correction + magnetic heading: within a few degrees
     assert e["roll_deg"]["max_abs"] < 3.0 and e["pitch_deg"]["max_abs"] < 3.0
     assert e["heading_deg"]["max_abs"] < 5.0

@@ -24,7 +24,15 @@ their separate errors there can be large although the rotation error is small.
 
 :class:`ErrorStream` does this streaming: reference and solution records are pushed as they
 come (time-ordered within each channel); errors are returned for every solution epoch the
-reference already covers, so memory stays bounded by one block.
+reference already covers, so memory stays bounded by one block.  (The CSV export uses it: one
+row per solution epoch.)
+
+:class:`ReferenceEpochErrors` is the other direction, used for ``/nav/error`` and the
+statistics: the errors at the **reference's own epochs**, the (IMU-rate) solution interpolated
+to them by the same rules (no value across a solution gap longer than ``max_gap_s``; reference
+epochs outside the solution's span give no row). The reference is where the truth is known, so
+no reference value is made up between its 10 Hz (MRK-32) or 50 Hz (simulator truth) epochs;
+where the two clocks share an epoch the two classes give the same error.
 """
 
 from __future__ import annotations
@@ -221,3 +229,72 @@ class ErrorStream:
         if k > 0:
             self._ref = self._ref[k:]
         return err
+
+
+class ReferenceEpochErrors:
+    """Streaming errors at the reference's epochs: the solution interpolated to each of them.
+
+    Push both channels in time order (reference epochs are cleaned of non-increasing times,
+    counted in ``reference_dropped``); :meth:`push_solution` returns the ``kins.NavError``
+    records of every pending reference epoch the solution now covers.  Reference epochs before
+    the first solution epoch or after the last one (at :meth:`finish`) give no row; memory is
+    bounded by one block of each channel.
+    """
+
+    def __init__(self, max_gap_s: float) -> None:
+        """``max_gap_s``: solution epochs further apart are not interpolated across (NaN errors)."""
+        from kinsreplay.analysis._error_kernels import REF_COLUMNS
+
+        self.max_gap_s = float(max_gap_s)
+        self._pending: np.ndarray = empty_records(REFERENCE, 0)
+        self._last_ref_t = -np.inf
+        self._tail_t = np.empty(0)                     # the last solution epoch pushed, and its values
+        self._tail_v = np.empty((0, len(REF_COLUMNS)))
+        self._first_solution_t: float | None = None
+        self.reference_dropped = 0
+        self.reference_count = 0
+        self.reference_outside = 0
+
+    def push_reference(self, ref: np.ndarray) -> None:
+        """Add reference records (``kins.Reference``), later than those pushed before."""
+        if len(ref) == 0:
+            return
+        n_in = len(ref)
+        ref = ref[ref["time_s"] > self._last_ref_t]
+        ref, _ = clean_reference(ref)
+        self.reference_dropped += n_in - len(ref)
+        if len(ref) == 0:
+            return
+        self.reference_count += len(ref)
+        self._pending = np.concatenate([self._pending, ref]) if len(self._pending) else ref
+        self._last_ref_t = float(ref["time_s"][-1])
+
+    def push_solution(self, sol: np.ndarray) -> np.ndarray:
+        """Add solution records (``kins.NavSolution``); return the errors now computable."""
+        from kinsreplay.analysis._error_kernels import REF_COLUMNS, REF_WRAP, interpolate_kernel
+
+        if len(sol) == 0:
+            return empty_records(NAV_ERROR, 0)
+        if self._first_solution_t is None:
+            self._first_solution_t = float(sol["time_s"][0])
+            early = self._pending["time_s"] < self._first_solution_t
+            self.reference_outside += int(early.sum())
+            self._pending = self._pending[~early]
+        st = np.concatenate([self._tail_t, np.asarray(sol["time_s"], dtype=np.float64)])
+        sv = np.concatenate([self._tail_v, _columns(sol, REF_COLUMNS)])
+        self._tail_t, self._tail_v = st[-1:].copy(), sv[-1:].copy()
+        n_ready = int(np.searchsorted(self._pending["time_s"], st[-1], side="right"))
+        if n_ready == 0:
+            return empty_records(NAV_ERROR, 0)
+        ref, self._pending = self._pending[:n_ready], self._pending[n_ready:]
+        rt = np.ascontiguousarray(ref["time_s"], dtype=np.float64)
+        vals = np.full((len(rt), len(REF_COLUMNS)), np.nan, order="F")
+        interpolate_kernel(np.ascontiguousarray(st), np.ascontiguousarray(sv), rt, self.max_gap_s,
+                           REF_WRAP, vals)
+        return _errors_from(_as_reference(rt, vals), _columns(ref, REF_COLUMNS))
+
+    def finish(self) -> np.ndarray:
+        """End of the recording: reference epochs after the last solution epoch give no row."""
+        self.reference_outside += len(self._pending)
+        self._pending = empty_records(REFERENCE, 0)
+        return empty_records(NAV_ERROR, 0)

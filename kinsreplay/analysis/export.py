@@ -15,8 +15,9 @@ vz_mps`` from the latest air-data sample at or before the epoch (empty when it i
 ``replay.airdata_hold_s`` old).
 
 The reference and its errors are those the replay used (``--against`` and the reference gap
-limit, read from the file's metadata), recomputed with :class:`kinsreplay.analysis.errors.ErrorStream`
-(the same function that wrote ``/nav/error``, so they agree exactly). Streaming: bounded memory.
+limit, read from the file's metadata), recomputed with :class:`kinsreplay.analysis.errors.ErrorStream`:
+the reference interpolated to each solution epoch (``/nav/error`` is the other way round, at the
+reference's epochs; at an epoch both clocks share the two agree exactly). Streaming: bounded memory.
 """
 
 from __future__ import annotations

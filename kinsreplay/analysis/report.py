@@ -3,8 +3,10 @@
 Reads the run's metadata (mode, estimator, outages, recovery rule, statistics window, solution
 span, IMU count and wall time — the throughput is the replay's own) and the errors:
 ``/nav/error`` as written when the reference asked for is the one the replay used, else
-recomputed from ``/nav/solution`` against the other reference channel copied into the file
-(``--against truth|reference``). ``--stats-from S`` recomputes them over another window.
+recomputed the same way (at that reference's epochs) from ``/nav/solution`` against the other
+reference channel copied into the file (``--against truth|reference``; from the written
+solution, so with ``--output-rate`` thinning the recomputed figures carry its interpolation).
+``--stats-from S`` recomputes them over another window.
 The accumulation (:class:`kinsreplay.analysis.stats.StatsAccumulator`) does not depend on
 block sizes, so the result equals what ``replay`` printed.
 """
@@ -48,7 +50,7 @@ def stats_from_file(path: str | Path, against: str | None = None, block_s: float
                     stats_from_s: float | None = None) -> dict[str, Any]:
     """The stats JSON object of replay output ``path``; ``stats_from_s`` (s after the
     recording's start) overrides the replay's statistics window (None: the replay's own)."""
-    from kinsreplay.analysis.errors import ErrorStream
+    from kinsreplay.analysis.errors import ReferenceEpochErrors
     from kinsreplay.analysis.stats import StatsAccumulator, build_stats
     from kinsreplay.replay.options import check_stats_from
     from kinsreplay.store import McapReader
@@ -76,11 +78,11 @@ def stats_from_file(path: str | Path, against: str | None = None, block_s: float
             for _t0, _t1, block in reader.iter_blocks([NAV_ERROR], block_s=block_s):
                 acc.push(block[NAV_ERROR])
         elif want is not None:
-            stream = ErrorStream(float(run["reference_max_gap_s"]), keep_reference=False)
+            stream = ReferenceEpochErrors(float(run["reference_max_gap_s"]))
             for _t0, _t1, block in reader.iter_blocks([NAV_SOLUTION, want], block_s=block_s):
                 stream.push_reference(block[want])
-                acc.push(stream.push_solution(block[NAV_SOLUTION])[1])
-            acc.push(stream.finish()[1])
+                acc.push(stream.push_solution(block[NAV_SOLUTION]))
+            acc.push(stream.finish())
         duration = float(run["solution_end_s"]) - float(run["solution_start_s"])
         return build_stats(run["mode"], run.get("estimator") or None, duration, acc, int(run["imu_samples"]),
                            float(run["wall_s"]), window_s)

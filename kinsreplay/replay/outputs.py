@@ -6,10 +6,10 @@
 * thins the solution to ``--output-rate`` (:mod:`kinsreplay.replay.thinning`) and writes it as
   ``/nav/solution``; ``/nav/location`` (``foxglove.LocationFix``: degrees, metres, a diagonal
   covariance from the solution's 1σ) at ``replay.location_rate_hz``;
-* computes ``/nav/error`` against the chosen reference channel
-  (:class:`kinsreplay.analysis.errors.ErrorStream`) and feeds the statistics
-  (:class:`kinsreplay.analysis.stats.StatsAccumulator`) with exactly the records it writes, so
-  ``kins-replay stats`` on the file reproduces them;
+* computes ``/nav/error`` at the chosen reference channel's own epochs, the IMU-rate solution
+  (before any thinning) interpolated to them (:class:`kinsreplay.analysis.errors.ReferenceEpochErrors`),
+  and feeds the statistics (:class:`kinsreplay.analysis.stats.StatsAccumulator`) with exactly
+  the records it writes, so ``kins-replay stats`` on the file reproduces them;
 * passes ``/nav/sensor_bias``, ``/nav/innovation``, ``/nav/airdata`` through, and logs all of
   it to the Rerun writer when there is one.
 """
@@ -69,7 +69,7 @@ class OutputSink:
     def __init__(self, writer: Any, replay_cfg: dict[str, Any], outages: list[tuple[float, float]],
                  output_rate_hz: float | None, with_reference: bool, rrd: Any = None,
                  stats_from_time_s: float = -math.inf) -> None:
-        from kinsreplay.analysis.errors import ErrorStream
+        from kinsreplay.analysis.errors import ReferenceEpochErrors
         from kinsreplay.analysis.stats import StatsAccumulator
 
         self.w = writer
@@ -78,8 +78,7 @@ class OutputSink:
         self._out_thin = Thinner(output_rate_hz) if output_rate_hz else None
         self._fwd_thin = Thinner(output_rate_hz) if output_rate_hz else None
         self._loc_thin = Thinner(replay_cfg["location_rate_hz"])
-        self.errors = (ErrorStream(replay_cfg["reference_max_gap_s"], keep_reference=False)
-                       if with_reference else None)
+        self.errors = ReferenceEpochErrors(replay_cfg["reference_max_gap_s"]) if with_reference else None
         self.stats = StatsAccumulator(outages, replay_cfg["recovery_window_s"], replay_cfg["recovery_factor"],
                                       replay_cfg["recovery_hold_s"], from_time_s=stats_from_time_s)
         self.counts = {"solution": 0, "solution_in": 0, "error": 0, "location": 0, "sensor_bias": 0,
@@ -113,6 +112,8 @@ class OutputSink:
         """The final solution of this block (forward, or smoothed): write it and its errors."""
         self.counts["solution_in"] += len(sol)
         self.mark_outages(sol)
+        if self.errors is not None:
+            self._write_errors(self.errors.push_solution(sol))
         if self._out_thin is not None:
             sol = self._out_thin.thin(sol)
         if len(sol) == 0:
@@ -128,9 +129,6 @@ class OutputSink:
             self.counts["location"] += len(loc)
         if self.rrd is not None:
             self.rrd.log_solution(sol)
-        if self.errors is not None:
-            _ready, err = self.errors.push_solution(sol)
-            self._write_errors(err)
 
     def _write_errors(self, err: np.ndarray) -> None:
         if len(err) == 0:
@@ -162,5 +160,4 @@ class OutputSink:
     def finish(self) -> None:
         """Errors of the last epochs (past the reference's end: NaN)."""
         if self.errors is not None:
-            _sol, err = self.errors.finish()
-            self._write_errors(err)
+            self._write_errors(self.errors.finish())
