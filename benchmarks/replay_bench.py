@@ -103,15 +103,16 @@ def replay_child(inp: Path, out: Path, rrd: Path | None = None, smooth: bool = F
 
 def engine_side_rate(out: Path, block_s: float = 60.0) -> tuple[int, float]:
     """The engine's own per-epoch work on a replay output, timed alone (in-process, the store's
-    reading excluded): errors against the reference, the statistics and the LocationFix messages
-    of every /nav/solution epoch, block by block as in the replay. Returns (epochs, seconds)."""
-    from kinsreplay.analysis.errors import ErrorStream
+    reading excluded): errors at the reference's epochs, the statistics and the LocationFix
+    messages of every /nav/solution epoch, block by block as in the replay. Returns (solution
+    epochs, seconds)."""
+    from kinsreplay.analysis.errors import ReferenceEpochErrors
     from kinsreplay.analysis.stats import StatsAccumulator
     from kinsreplay.replay.outputs import write_locations
     from kinsreplay.replay.thinning import Thinner
     from kinsreplay.store import McapReader, McapWriter
 
-    stream = ErrorStream(1.0, keep_reference=False)
+    stream = ReferenceEpochErrors(1.0)
     acc = StatsAccumulator()
     loc = Thinner(5.0)
     n = 0
@@ -121,12 +122,12 @@ def engine_side_rate(out: Path, block_s: float = 60.0) -> tuple[int, float]:
             sol = block["/nav/solution"]
             t0 = time.perf_counter()
             stream.push_reference(block["/reference"])
-            acc.push(stream.push_solution(sol)[1])
+            acc.push(stream.push_solution(sol))
             write_locations(w, sol[loc.mask(sol["time_s"])])
             busy += time.perf_counter() - t0
             n += len(sol)
         t0 = time.perf_counter()
-        acc.push(stream.finish()[1])
+        acc.push(stream.finish())
         acc.errors()
         busy += time.perf_counter() - t0
     return n, busy
