@@ -161,6 +161,20 @@ def _errors_from(sol: np.ndarray, ra: np.ndarray) -> np.ndarray:
     return err
 
 
+def _append_reference(buf: np.ndarray, ref: np.ndarray,
+                      last_t: float) -> tuple[np.ndarray, float, int, int]:
+    """``buf`` with the reference records of ``ref`` later than ``last_t`` appended (cleaned to
+    strictly increasing times); returns (buffer, its last time, records kept, records dropped)."""
+    if len(ref) == 0:
+        return buf, last_t, 0, 0
+    n_in = len(ref)
+    ref, _ = clean_reference(ref[ref["time_s"] > last_t])
+    if len(ref) == 0:
+        return buf, last_t, 0, n_in
+    buf = np.concatenate([buf, ref]) if len(buf) else ref
+    return buf, float(ref["time_s"][-1]), len(ref), n_in - len(ref)
+
+
 class ErrorStream:
     """Streaming solution errors: push reference and solution blocks, get errors back.
 
@@ -184,17 +198,9 @@ class ErrorStream:
 
     def push_reference(self, ref: np.ndarray) -> None:
         """Add reference records (``kins.Reference``), later than those pushed before."""
-        if len(ref) == 0:
-            return
-        n_in = len(ref)
-        ref = ref[ref["time_s"] > self._last_ref_t]
-        ref, _ = clean_reference(ref)
-        self.reference_dropped += n_in - len(ref)
-        if len(ref) == 0:
-            return
-        self.reference_count += len(ref)
-        self._ref = np.concatenate([self._ref, ref]) if len(self._ref) else ref
-        self._last_ref_t = float(self._ref["time_s"][-1])
+        self._ref, self._last_ref_t, kept, dropped = _append_reference(self._ref, ref, self._last_ref_t)
+        self.reference_count += kept
+        self.reference_dropped += dropped
 
     def push_solution(self, sol: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Add solution records; return (solution records ready, their ``kins.NavError`` records)."""
@@ -257,17 +263,10 @@ class ReferenceEpochErrors:
 
     def push_reference(self, ref: np.ndarray) -> None:
         """Add reference records (``kins.Reference``), later than those pushed before."""
-        if len(ref) == 0:
-            return
-        n_in = len(ref)
-        ref = ref[ref["time_s"] > self._last_ref_t]
-        ref, _ = clean_reference(ref)
-        self.reference_dropped += n_in - len(ref)
-        if len(ref) == 0:
-            return
-        self.reference_count += len(ref)
-        self._pending = np.concatenate([self._pending, ref]) if len(self._pending) else ref
-        self._last_ref_t = float(ref["time_s"][-1])
+        self._pending, self._last_ref_t, kept, dropped = _append_reference(self._pending, ref,
+                                                                            self._last_ref_t)
+        self.reference_count += kept
+        self.reference_dropped += dropped
 
     def push_solution(self, sol: np.ndarray) -> np.ndarray:
         """Add solution records (``kins.NavSolution``); return the errors now computable."""
