@@ -388,3 +388,26 @@ def test_aiding_gate_counts_rejections() -> None:
     later = empty_records(GNSS, 2)
     later["time_s"] = [1.4, 1.5]                                      # 1.4 repeats the last block's
     assert g(later)["time_s"].tolist() == [1.5] and g.rejected == 4
+
+
+def test_nav_error_is_at_the_reference_epochs(ins_gnss_run) -> None:
+    """/nav/error rows sit exactly on the reference's (here /truth's, 50 Hz) epochs inside the
+    solution's span, one per epoch, and equal the solution interpolated there minus the truth."""
+    from kinsreplay.analysis.errors import ned_at_origins
+    from kinsreplay.store import McapReader
+
+    out, _, _ = ins_gnss_run
+    with McapReader(out) as r:
+        err, sol, truth = r.read(NAV_ERROR), r.read(NAV_SOLUTION), r.read(TRUTH)
+    inside = (truth["time_s"] >= sol["time_s"][0]) & (truth["time_s"] <= sol["time_s"][-1])
+    np.testing.assert_array_equal(err["time_s"], truth["time_s"][inside])
+    tr = truth[inside]
+    lat = np.interp(tr["time_s"], sol["time_s"], sol["lat_rad"])
+    lon = np.interp(tr["time_s"], sol["time_s"], sol["lon_rad"])
+    h = np.interp(tr["time_s"], sol["time_s"], sol["alt_m"])
+    n, e, d = ned_at_origins(lat, lon, h, tr["lat_rad"], tr["lon_rad"], tr["alt_m"])
+    np.testing.assert_allclose(err["north_m"], n, atol=1e-6)
+    np.testing.assert_allclose(err["east_m"], e, atol=1e-6)
+    np.testing.assert_allclose(err["down_m"], d, atol=1e-6)
+    vn = np.interp(tr["time_s"], sol["time_s"], sol["vn_mps"]) - tr["vn_mps"]
+    np.testing.assert_allclose(err["vn_mps"], vn, atol=1e-9)
