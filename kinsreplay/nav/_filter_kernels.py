@@ -206,8 +206,9 @@ def _propagate(nav, P, Phi_acc, misc, cfg, active):
 
 
 @njit(cache=True)
-def _update(t, src, m, y, H, r, x, P, active, gates, cfg, misc, gated, inn, n_inn, ev, n_ev):
-    """Gate and apply one vector measurement (rows 0..m-1); returns (accepted, n_inn, n_ev)."""
+def _update(t, src, m, y, H, r, x, P, active, gates, cfg, misc, gated, inn, n_inn, ev, n_ev, i_ok, i_rej):
+    """Gate and apply one vector measurement (rows 0..m-1); returns (accepted, n_inn, n_ev) and
+    counts it in ``misc[i_ok]`` (accepted) or ``misc[i_rej]`` (rejected, or observing nothing)."""
     # drop the columns of inactive states and rows that then observe nothing
     rows = np.zeros(m, dtype=np.int64)
     k = 0
@@ -222,6 +223,7 @@ def _update(t, src, m, y, H, r, x, P, active, gates, cfg, misc, gated, inn, n_in
             rows[k] = i
             k += 1
     if k == 0:
+        misc[i_rej] += 1.0
         return False, n_inn, n_ev
     Hk = np.empty((k, N_STATES))
     yk = np.empty(k)
@@ -276,6 +278,7 @@ def _update(t, src, m, y, H, r, x, P, active, gates, cfg, misc, gated, inn, n_in
             ev[n_ev, 2] = src
             ev[n_ev, 3] = nis
             n_ev += 1
+        misc[i_rej] += 1.0
         return False, n_inn, n_ev
     x0 = x.copy()
     for a in range(k):
@@ -283,6 +286,7 @@ def _update(t, src, m, y, H, r, x, P, active, gates, cfg, misc, gated, inn, n_in
         for j in range(N_STATES):
             nu -= Hk[a, j] * (x[j] - x0[j])
         scalar_update(x, P, Hk[a], rk[a], nu)
+    misc[i_ok] += 1.0
     return True, n_inn, n_ev
 
 
@@ -424,24 +428,16 @@ def filter_block(t, dt, gyro, acc, gnss, air, nav, prev, P, bias, active, misc, 
                                   tk - tg, bias[9:12], y, H, r)
                 if m > 0:
                     ok, n_inn, n_ev = _update(tg, SRC_GNSS_POS, m, y, H, r, x, P, active, gates, cfg, misc,
-                                              not pending, inn, n_inn, ev, n_ev)
-                    if ok:
-                        misc[M_N_GNSS_POS] += 1.0
-                        any_ok = True
-                    else:
-                        misc[M_N_REJ_POS] += 1.0
-                        bad = True
+                                              not pending, inn, n_inn, ev, n_ev, M_N_GNSS_POS, M_N_REJ_POS)
+                    any_ok = any_ok or ok
+                    bad = bad or not ok
             if cfg[C_USE_VEL] != 0.0:
                 m = gnss_velocity(nav, vel, gnss[ig, 10], cfg[C_VEL_STD], lever, omega, y, H, r)
                 if m > 0:
                     ok, n_inn, n_ev = _update(tg, SRC_GNSS_VEL, m, y, H, r, x, P, active, gates, cfg, misc,
-                                              not pending, inn, n_inn, ev, n_ev)
-                    if ok:
-                        misc[M_N_GNSS_VEL] += 1.0
-                        any_ok = True
-                    else:
-                        misc[M_N_REJ_VEL] += 1.0
-                        bad = True
+                                              not pending, inn, n_inn, ev, n_ev, M_N_GNSS_VEL, M_N_REJ_VEL)
+                    any_ok = any_ok or ok
+                    bad = bad or not ok
             if bad and not any_ok:
                 misc[M_STREAK] += 1.0
             else:
@@ -464,21 +460,13 @@ def filter_block(t, dt, gyro, acc, gnss, air, nav, prev, P, bias, active, misc, 
                 m = air_velocity(nav, misc[M_AIR_TAS], aoa, cfg[C_AIR_STD], bias[12:14], y, H, r)
                 if m > 0:
                     ok, n_inn, n_ev = _update(ta, SRC_AIR_VEL, m, y, H, r, x, P, active, gates,
-                                              cfg, misc, True, inn, n_inn, ev, n_ev)
-                    if ok:
-                        misc[M_N_AIR] += 1.0
-                        updated = True
-                    else:
-                        misc[M_N_REJ_AIR] += 1.0
+                                              cfg, misc, True, inn, n_inn, ev, n_ev, M_N_AIR, M_N_REJ_AIR)
+                    updated = updated or ok
             m = baro_altitude(nav, misc[M_AIR_H], cfg[C_BARO_STD], y, H, r)
             if m > 0:
                 ok, n_inn, n_ev = _update(ta, SRC_BARO, m, y, H, r, x, P, active, gates,
-                                          cfg, misc, True, inn, n_inn, ev, n_ev)
-                if ok:
-                    misc[M_N_BARO] += 1.0
-                    updated = True
-                else:
-                    misc[M_N_REJ_OTHER] += 1.0
+                                          cfg, misc, True, inn, n_inn, ev, n_ev, M_N_BARO, M_N_REJ_OTHER)
+                updated = updated or ok
         # ---- non-holonomic constraint and zero-velocity update
         if aux_due and not math.isnan(nav[7]):
             misc[M_T_LAST_AUX] = tk
@@ -487,12 +475,8 @@ def filter_block(t, dt, gyro, acc, gnss, air, nav, prev, P, bias, active, misc, 
             if cfg[C_ZUPT] != 0.0 and still:
                 m = zero_velocity(nav, cfg[C_ZUPT_STD], y, H, r)
                 ok, n_inn, n_ev = _update(tk, SRC_ZUPT, m, y, H, r, x, P, active, gates, cfg, misc, True,
-                                          inn, n_inn, ev, n_ev)
-                if ok:
-                    misc[M_N_ZUPT] += 1.0
-                    updated = True
-                else:
-                    misc[M_N_REJ_OTHER] += 1.0
+                                          inn, n_inn, ev, n_ev, M_N_ZUPT, M_N_REJ_OTHER)
+                updated = updated or ok
             elif cfg[C_NHC] != 0.0 and speed >= cfg[C_NHC_MIN_SPEED]:
                 m = nonholonomic(nav, cfg[C_NHC_STD], y, H, r)
                 if cfg[C_NHC_PITCH_G] != 0.0:
@@ -504,12 +488,8 @@ def filter_block(t, dt, gyro, acc, gnss, air, nav, prev, P, bias, active, misc, 
                     dv_nhc = speed * cfg[C_NHC_PITCH_G] * abs(a_x) / 9.80665
                     r[1] += dv_nhc * dv_nhc
                 ok, n_inn, n_ev = _update(tk, SRC_NHC, m, y, H, r, x, P, active, gates, cfg, misc, True,
-                                          inn, n_inn, ev, n_ev)
-                if ok:
-                    misc[M_N_NHC] += 1.0
-                    updated = True
-                else:
-                    misc[M_N_REJ_OTHER] += 1.0
+                                          inn, n_inn, ev, n_ev, M_N_NHC, M_N_REJ_OTHER)
+                updated = updated or ok
         # ---- feedback, bias output, smoother storage
         if cfg[C_SMOOTH] != 0.0 and (updated or store_due) and n_sm < sm_t.shape[0]:
             sm_t[n_sm] = tk

@@ -158,6 +158,6 @@ class OutputSink:
                 self.rrd.log_airdata(recs)
 
     def finish(self) -> None:
-        """Errors of the last epochs (past the reference's end: NaN)."""
+        """End of the run: reference epochs after the solution's last epoch give no error row."""
         if self.errors is not None:
             self._write_errors(self.errors.finish())
