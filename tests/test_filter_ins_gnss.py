@@ -133,20 +133,80 @@ def test_smoother_is_never_worse_than_the_forward_filter(outage_run) -> None:
     assert mode.metadata()["smoother_epochs"] >= 10 * 240 + 59   # GNSS epochs + 1 Hz across the outage
 
 
-def test_in_motion_heading_alignment_without_a_heading(run) -> None:
+@pytest.fixture(scope="module")
+def in_motion_run(run):
+    # heading 70 deg wrong and declared unknown: aligned in motion from the GNSS track
     init = initial_state(run, heading_err_deg=70.0, method="stationary-level+heading-unknown")
-    mode = InsGnssMode(config(), init, "full")
+    mode = InsGnssMode(config(), init, "full", smooth=True)
     sol, _inn, _bias, events = run_mode(mode, run)
-    kinds = [k for _t, k, _d in events]
-    assert "init_motion" in kinds
-    t_align = [t for t, k, _d in events if k == "init_motion"][0]
-    assert 20.0 < t_align < 30.0                # once the speed passes 3 m/s
-    assert np.all(np.isnan(sol["heading_std_rad"][sol["time_s"] < t_align - 0.2]))
+    smooth = np.concatenate([mode.smoothed(sol[i:i + 7000]) for i in range(0, len(sol), 7000)])
+    return mode, sol, smooth, events
+
+
+def test_in_motion_heading_alignment_without_a_heading(run, in_motion_run) -> None:
+    mode, sol, _smooth, events = in_motion_run
+    t_align = [t for t, k, _d in events if k == "init_motion"]
+    t_coast = [t for t, k, _d in events if k == "init_motion_coasting"]
+    assert len(t_align) == 1 and len(t_coast) == 1
+    assert 20.0 < t_align[0] < 30.0                # once the speed passes 3 m/s
+    assert 20.0 < t_coast[0] < t_align[0]          # moving off (0.3 m/s) comes first
+    assert np.all(np.isnan(sol["heading_std_rad"][sol["time_s"] < t_align[0] - 0.2]))
+    # every fix from the coasting start up to the alignment was withheld, and counted
+    g = run.gnss["time_s"]
+    md = mode.metadata()
+    assert md["gnss_epochs_coasted_before_alignment"] == np.sum((g >= t_coast[0]) & (g < t_align[0]))
+    assert md["gnss_position_updates"] + md["gnss_epochs_coasted_before_alignment"] == len(g)
     e = errors(sol, run)
+    after = e["t"] > t_align[0] + 5.0
+    # coasting kept the wrong heading out of the level and the biases: after the alignment the
+    # level is as good as with a known heading (0.065 deg max there), not 0.5-1 deg
+    assert np.max(np.abs(e["roll"][after])) * D < 0.08
+    assert np.max(np.abs(e["pitch"][after])) * D < 0.08
+    late = e["t"] > 150.0
+    assert np.max(np.abs(e["heading"][late])) * D < 0.15
+    assert np.percentile(e["hor"][after], 95) < 0.5
+    assert md["heading"] == "gnss-velocity-in-motion"
+
+
+def test_coasting_that_lasts_too_long_resumes_the_updates(run) -> None:
+    init = initial_state(run, heading_err_deg=70.0, method="stationary-level+heading-unknown")
+    mode = InsGnssMode(config(init_motion_coast_max_s=0.5), init, "full", smooth=True)
+    sol, _inn, _bias, events = run_mode(mode, run)
+    seq = [(t, k, d) for t, k, d in events if k.startswith("init_motion")]
+    assert [k for _t, k, _d in seq] == ["init_motion_coasting", "init_motion_coasting_end", "init_motion"]
+    (t0, _k0, _d0), (t1, _k1, d1), (t2, _k2, _d2) = seq
+    assert "too long" in d1 and 0.5 < t1 - t0 <= 0.6 + 1e-9 and t2 > t1   # 10 Hz fixes
+    g = run.gnss["time_s"]
+    assert mode.metadata()["gnss_epochs_coasted_before_alignment"] == np.sum((g >= t0) & (g < t1))
+    # back onto the fix at the end of the coasting, then aligned as usual
+    e = errors(sol, run)
+    assert e["hor"][(e["t"] > t1) & (e["t"] < t1 + 0.05)].max() < 2.0
     late = e["t"] > 150.0
     assert np.max(np.abs(e["heading"][late])) * D < 0.5
-    assert np.percentile(e["hor"][late], 95) < 0.8
-    assert mode.metadata()["heading"] == "gnss-velocity-in-motion"
+    smooth = np.concatenate([mode.smoothed(sol[i:i + 7000]) for i in range(0, len(sol), 7000)])
+    es = errors(smooth, run)
+    assert np.all(np.isfinite(smooth["heading_std_rad"]))
+    assert np.max(np.abs(es["heading"][(es["t"] > 5.0) & (es["t"] < t0)])) * D < 0.5
+
+
+def test_smoother_carries_the_in_motion_alignment_back(run, in_motion_run) -> None:
+    _mode, sol, smooth, events = in_motion_run
+    t_align = [t for t, k, _d in events if k == "init_motion"][0]
+    es = errors(smooth, run)
+    before = (es["t"] > 5.0) & (es["t"] < t_align)
+    # the forward heading before the alignment is the initial 70 deg error; the smoothed one is
+    # the alignment's, carried back by the gyros, with a 1-sigma that says so
+    ef = errors(sol, run)
+    assert np.min(np.abs(ef["heading"][before])) * D > 60.0
+    assert np.max(np.abs(es["heading"][before])) * D < 0.4
+    hs = smooth["heading_std_rad"][before]
+    assert np.all(np.isfinite(hs)) and np.all(np.diff(hs) <= 1e-12)   # shrinking toward the alignment
+    assert np.mean(np.abs(es["heading"][before]) < 3.0 * hs) > 0.99
+    # the coasting interval's positions were dead-reckoned along the wrong heading (metres
+    # forward); rotated back with the heading they are as good as the rest
+    assert ef["hor"][(ef["t"] > 20.0) & (ef["t"] < t_align)].max() > 2.0
+    assert es["hor"][es["t"] > 5.0].max() < 0.4
+    assert np.all(np.isfinite(smooth["heading_std_rad"]))
 
 
 def test_gnss_lever_arm_is_compensated() -> None:

@@ -10,7 +10,8 @@ solution row per IMU sample.  The order of operations per IMU sample k (time t_k
 1. strapdown step over (t_{k-1}, t_k];
 2. covariance propagation when ``prop_dt`` has accumulated or an update is due;
 3. GNSS fixes with time of validity <= t_k (position then velocity; the INS is moved back to
-   the fix time by ``v (t_k - t_fix)``); in-motion heading reset while the heading is pending;
+   the fix time by ``v (t_k - t_fix)``); in-motion heading reset while the heading is pending
+   (coasting, without GNSS updates, from the first fix above the coast speed to the reset);
 4. air velocity and barometric altitude (mode 1 only), non-holonomic constraint and zero
    velocity (when enabled) at their own rates;
 5. feedback of the error estimate, smoother storage, GNSS-timeout mode switching;
@@ -26,7 +27,10 @@ zero covariance, zero process noise and is never updated) and in their process n
 Layouts of the persistent arrays (``misc``) and configuration vector (``cfg``) are the ``M_*``
 and ``C_*`` indices below.  Event codes: 1 mode switch (a = new mode, b = old mode),
 2 rejected measurement (a = source, b = NIS), 3 in-motion heading alignment (a = heading change,
-rad), 4 gate bypassed after a streak of rejections (a = source).
+rad; the position is also moved onto the fix when the vehicle coasted), 4 gate bypassed after
+a streak of rejections (a = source), 5 heading still unknown and the vehicle moving: coasting,
+GNSS withheld until the alignment (a = GNSS speed, m/s), 6 coasting ended without the alignment,
+position and velocity put back onto the fix (a = its duration s, b = 0 stopped, 1 too long).
 """
 
 from __future__ import annotations
@@ -52,7 +56,7 @@ from kinsreplay.nav._error_state import (
 from kinsreplay.nav._strapdown_kernels import strapdown_step
 from kinsreplay.nav.attitude import quat_to_euler
 from kinsreplay.nav.earth import gravity
-from kinsreplay.nav.init_motion import heading_reset
+from kinsreplay.nav.init_motion import heading_reset, position_reset, velocity_reset
 from kinsreplay.nav.kalman import (
     discretize_diag,
     propagate,
@@ -125,7 +129,9 @@ C_AOA_VREF = 46
 C_Q_WIND = 47
 C_Q_WIND_H = 48  # wind random walk per metre of height change, m^2/s^2 per m (wind shear)
 C_NHC_PITCH_G = 49  # suspension pitch per g of longitudinal acceleration, rad (NHC vertical noise)
-N_CFG = 50
+C_INIT_COAST_SPEED = 50  # heading pending: above this GNSS speed the filter coasts until the alignment
+C_INIT_COAST_MAX = 51    # longest coasting, s (then updates resume with the heading still pending)
+N_CFG = 52
 
 # misc indices
 M_T_LAST_GNSS = 0
@@ -159,12 +165,75 @@ M_AIR_H = 34
 M_AIR_USED = 35
 M_LAST_FZ = 36
 M_LAST_FX = 37
-N_MISC = 40
+M_PEND_MOVING = 38  # heading pending and the vehicle has moved: coasting until the alignment
+M_N_COAST = 39      # GNSS epochs withheld while coasting to the in-motion alignment
+M_COAST_T0 = 40     # time the coasting began, s
+N_MISC = 42
 
 SOL_COLS = 21  # time, lat, lon, h, v(3), roll, pitch, heading, pos std(3), vel std(3), att std(3), mode, used
 INN_COLS = 8   # time, source, dim, nis, rejected, r0, r1, r2
 BIAS_COLS = 13
 EV_COLS = 4    # time, code, a, b
+
+
+@njit(cache=True)
+def _event(ev, n_ev, t, code, a, b):
+    if n_ev < ev.shape[0]:
+        ev[n_ev, 0] = t
+        ev[n_ev, 1] = code
+        ev[n_ev, 2] = a
+        ev[n_ev, 3] = b
+        n_ev += 1
+    return n_ev
+
+
+@njit(cache=True)
+def _pending_heading(nav, P, vel, fix, tg, tk, std, dstd, lever, bias, y, H, r, active, misc, cfg, ev, n_ev):
+    """One GNSS fix while the heading is unknown: in-motion alignment, or the coasting states
+    ``misc[M_PEND_MOVING]`` 0 (still or slow: updates as usual, heading inactive), 1 (moving:
+    coasting without updates), 2 (coasted longer than ``C_INIT_COAST_MAX``: updates resume).
+    Leaving coasting without the alignment puts the dead-reckoned position and velocity back
+    onto the fix.  Returns ``n_ev``."""
+    if not (math.isfinite(vel[0]) and math.isfinite(vel[1])):
+        return n_ev
+    speed = math.sqrt(vel[0] ** 2 + vel[1] ** 2)
+    state = misc[M_PEND_MOVING]
+    if speed >= cfg[C_INIT_SPEED]:
+        d = heading_reset(nav, P, vel, cfg[C_INIT_HEAD_STD], cfg[C_INIT_VEL_STD])
+        if state == 1.0:
+            _onto_fix(nav, P, fix, tg, tk, std, dstd, lever, bias, y, H, r)
+        active[ATT + 2] = 1.0
+        misc[M_HEADING_PENDING] = 0.0
+        misc[M_PEND_MOVING] = 0.0
+        return _event(ev, n_ev, tg, 3.0, d, 0.0)
+    if speed >= cfg[C_INIT_COAST_SPEED]:
+        if state == 0.0:
+            misc[M_PEND_MOVING] = 1.0
+            misc[M_COAST_T0] = tg
+            return _event(ev, n_ev, tg, 5.0, speed, 0.0)
+        if state == 1.0 and tg - misc[M_COAST_T0] > cfg[C_INIT_COAST_MAX]:
+            misc[M_PEND_MOVING] = 2.0
+            velocity_reset(nav, P, vel, cfg[C_INIT_VEL_STD])
+            _onto_fix(nav, P, fix, tg, tk, std, dstd, lever, bias, y, H, r)
+            return _event(ev, n_ev, tg, 6.0, tg - misc[M_COAST_T0], 1.0)
+        return n_ev
+    if state == 1.0:
+        velocity_reset(nav, P, vel, cfg[C_INIT_VEL_STD])
+        _onto_fix(nav, P, fix, tg, tk, std, dstd, lever, bias, y, H, r)
+        misc[M_PEND_MOVING] = 0.0
+        return _event(ev, n_ev, tg, 6.0, tg - misc[M_COAST_T0], 0.0)
+    misc[M_PEND_MOVING] = 0.0
+    return n_ev
+
+
+@njit(cache=True)
+def _onto_fix(nav, P, fix, tg, tk, std, dstd, lever, bias, y, H, r):
+    """Move the INS position onto the fix (row of the GNSS array), lever arm included."""
+    for i in range(3):
+        std[i] = fix[7 + i]
+    m = gnss_position(nav, fix[1], fix[2], fix[3], std, dstd, lever, tk - tg, bias[9:12], y, H, r)
+    if m > 0:
+        position_reset(nav, P, y, r)
 
 
 @njit(cache=True)
@@ -407,18 +476,16 @@ def filter_block(t, dt, gyro, acc, gnss, air, nav, prev, P, bias, active, misc, 
             for i in range(3):
                 vel[i] = gnss[ig, 4 + i]
             pending = misc[M_HEADING_PENDING] != 0.0
-            if pending and math.isfinite(vel[0]) and math.isfinite(vel[1]):
-                if math.sqrt(vel[0] ** 2 + vel[1] ** 2) >= cfg[C_INIT_SPEED]:
-                    d = heading_reset(nav, P, vel, cfg[C_INIT_HEAD_STD], cfg[C_INIT_VEL_STD])
-                    active[ATT + 2] = 1.0
-                    misc[M_HEADING_PENDING] = 0.0
-                    pending = False
-                    if n_ev < ev.shape[0]:
-                        ev[n_ev, 0] = tg
-                        ev[n_ev, 1] = 3.0
-                        ev[n_ev, 2] = d
-                        ev[n_ev, 3] = 0.0
-                        n_ev += 1
+            if pending:
+                n_ev = _pending_heading(nav, P, vel, gnss[ig], tg, tk, std, dstd, lever, bias, y, H, r,
+                                        active, misc, cfg, ev, n_ev)
+                pending = misc[M_HEADING_PENDING] != 0.0
+            if pending and misc[M_PEND_MOVING] == 1.0:
+                # moving with a wrong heading, the INS velocity points the wrong way: GNSS updates
+                # would push that into the level and the biases, so the fix waits for the alignment
+                misc[M_N_COAST] += 1.0
+                ig += 1
+                continue
             any_ok = False
             bad = False
             if cfg[C_USE_POS] != 0.0:
@@ -477,7 +544,7 @@ def filter_block(t, dt, gyro, acc, gnss, air, nav, prev, P, bias, active, misc, 
                 ok, n_inn, n_ev = _update(tk, SRC_ZUPT, m, y, H, r, x, P, active, gates, cfg, misc, True,
                                           inn, n_inn, ev, n_ev, M_N_ZUPT, M_N_REJ_OTHER)
                 updated = updated or ok
-            elif cfg[C_NHC] != 0.0 and speed >= cfg[C_NHC_MIN_SPEED]:
+            elif cfg[C_NHC] != 0.0 and speed >= cfg[C_NHC_MIN_SPEED] and misc[M_HEADING_PENDING] == 0.0:
                 m = nonholonomic(nav, cfg[C_NHC_STD], y, H, r)
                 if cfg[C_NHC_PITCH_G] != 0.0:
                     # braking and accelerating pitch the body on its suspension: the body-vertical

@@ -220,6 +220,8 @@ class FusionMode:
         cfg[K.C_STILL_TIME] = ig["still_time_s"]
         cfg[K.C_INIT_SPEED] = ig["init_motion_speed_mps"]
         cfg[K.C_INIT_HEAD_STD] = ig["init_motion_heading_std_deg"] * DEG
+        cfg[K.C_INIT_COAST_SPEED] = ig["init_motion_coast_speed_mps"]
+        cfg[K.C_INIT_COAST_MAX] = ig["init_motion_coast_max_s"]
         cfg[K.C_INIT_VEL_STD] = cfg[K.C_VEL_STD]
         cfg[K.C_GATING] = float(ig["gating"])
         cfg[K.C_MAX_STREAK] = ig["max_rejection_streak"]
@@ -384,6 +386,13 @@ class FusionMode:
         if self.smoother is not None:
             j = int(counts[3])
             self.smoother.add_block(sm_t[:j], sm_phi[:j], sm_pm[:j], sm_pp[:j], sm_x[:j])
+            for t_ev, code, a, _b in ev[:counts[2]]:
+                if code == 5:
+                    self.smoother.note_coasting(float(t_ev))
+                elif code == 6:
+                    self.smoother.note_coasting_end(float(t_ev))
+                elif code == 3:
+                    self.smoother.note_heading_reset(float(t_ev), float(a))
         return BlockResult(records=self._records(sol, inn[:counts[0]], bias[:counts[1]]),
                            events=self._events(ev[:counts[2]]))
 
@@ -407,6 +416,15 @@ class FusionMode:
             elif code == 3:
                 events.append((float(t), "init_motion",
                                f"heading aligned to the GNSS track (change {math.degrees(a):+.2f} deg)"))
+            elif code == 5:
+                events.append((float(t), "init_motion_coasting",
+                               f"moving at {a:.2f} m/s with the heading unknown: GNSS updates withheld "
+                               "until the in-motion alignment"))
+            elif code == 6:
+                why = "stopped" if b == 0 else "too long"
+                events.append((float(t), "init_motion_coasting_end",
+                               f"coasting ended without the alignment after {a:.1f} s ({why}): position "
+                               "and velocity put onto the fix, GNSS updates resumed"))
             elif code == 4:
                 events.append((float(t), "gate_bypassed",
                                f"{SOURCE_NAMES.get(int(a), int(a))}: accepted after a streak of rejections "
@@ -453,6 +471,7 @@ class FusionMode:
             "baro_altitude_updates": int(m[K.M_N_BARO]),
             "nhc_updates": int(m[K.M_N_NHC]),
             "zupt_updates": int(m[K.M_N_ZUPT]),
+            "gnss_epochs_coasted_before_alignment": int(m[K.M_N_COAST]),
             "other_rejected": int(m[K.M_N_REJ_OTHER]),
             "imu_samples": self.counts["imu_samples"],
             "gyro_bias_final_dph": [round(float(v) * 3600.0 / DEG, 3) for v in self.bias[:3]],

@@ -16,6 +16,13 @@ How the filter modes use it: an :class:`~kinsreplay.nav.interfaces.InitialState`
 position and zero-velocity updates only touching level and position, and performs this reset at
 the first GNSS epoch with speed above ``ins_gnss.init_motion_speed_mps``; the event
 ``(t, "init_motion", ...)`` records it and the run metadata says ``"heading: gnss-velocity-in-motion"``.
+
+Moving off before that speed, the INS velocity points the wrong way; updates would push it into
+the level and the biases.  So from the first fix above ``ins_gnss.init_motion_coast_speed_mps``
+the filter coasts (no GNSS or NHC updates) and the alignment also puts the dead-reckoned position
+onto the fix (:func:`position_reset`); stopping again, or coasting longer than
+``ins_gnss.init_motion_coast_max_s``, puts position and velocity onto the fix and resumes the
+updates with the heading still pending.
 """
 
 from __future__ import annotations
@@ -25,8 +32,9 @@ import math
 import numpy as np
 from numba import njit
 
-from kinsreplay.nav._error_state import ATT, VEL
+from kinsreplay.nav._error_state import ATT, POS, VEL
 from kinsreplay.nav.attitude import quat_mul, quat_normalize, quat_to_euler
+from kinsreplay.nav.earth import radii
 
 
 @njit(cache=True)
@@ -53,14 +61,49 @@ def heading_reset(nav: np.ndarray, P: np.ndarray, vel: np.ndarray, heading_std: 
     d = (d + math.pi) % (2.0 * math.pi) - math.pi
     dq = np.array([math.cos(0.5 * d), 0.0, 0.0, math.sin(0.5 * d)])
     nav[0:4] = quat_normalize(quat_mul(dq, nav[0:4]))
+    velocity_reset(nav, P, vel, vel_std)
+    n = P.shape[0]
+    for j in range(n):
+        P[ATT + 2, j] = 0.0
+        P[j, ATT + 2] = 0.0
+    P[ATT + 2, ATT + 2] = heading_std * heading_std
+    return d
+
+
+@njit(cache=True)
+def velocity_reset(nav: np.ndarray, P: np.ndarray, vel: np.ndarray, vel_std: float) -> None:
+    """Set the INS velocity of ``nav`` (in place) to the GNSS NED velocity ``vel`` (m/s) and the
+    velocity rows/columns of ``P`` to ``vel_std^2`` (m^2/s^2) on the diagonal."""
     for i in range(3):
         nav[4 + i] = vel[i]
     n = P.shape[0]
-    for idx in (VEL, VEL + 1, VEL + 2, ATT + 2):
+    for i in range(3):
         for j in range(n):
-            P[idx, j] = 0.0
-            P[j, idx] = 0.0
+            P[VEL + i, j] = 0.0
+            P[j, VEL + i] = 0.0
     for i in range(3):
         P[VEL + i, VEL + i] = vel_std * vel_std
-    P[ATT + 2, ATT + 2] = heading_std * heading_std
-    return d
+
+
+@njit(cache=True)
+def position_reset(nav: np.ndarray, P: np.ndarray, y: np.ndarray, r: np.ndarray) -> None:
+    """Move the INS position of ``nav`` (in place) onto a GNSS fix, after the heading reset.
+
+    ``y`` is the fix's residual INS minus fix (NED m, lever arm and time of validity already
+    accounted for, as :func:`kinsreplay.nav.measurements.gnss_position` gives it) and ``r`` its
+    variances (m^2): the position rows/columns of ``P`` are reset to ``diag(r)``.  Used when the
+    vehicle moved before the alignment: the position was dead-reckoned along the wrong heading.
+    """
+    lat = nav[7]
+    h = nav[9]
+    RM, RN = radii(lat)
+    nav[7] = lat - y[0] / (RM + h)
+    nav[8] = nav[8] - y[1] / ((RN + h) * math.cos(lat))
+    nav[9] = h + y[2]
+    n = P.shape[0]
+    for i in range(3):
+        for j in range(n):
+            P[POS + i, j] = 0.0
+            P[j, POS + i] = 0.0
+    for i in range(3):
+        P[POS + i, POS + i] = r[i]

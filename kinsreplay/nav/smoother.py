@@ -27,6 +27,14 @@ The smoothed solution at a forward solution epoch t between stored epochs j and 
 time between ``s_j`` (at t_j) and ``s_{j+1} + x_{j+1}`` (at t_{j+1}); its 1-sigma fields are
 interpolated from ``Ps`` likewise.  Kept in RAM per epoch after the backward pass: 2 x 23 errors
 and 24 variances (0.6 kB; 20 MB for the hour).
+
+Resets of the forward trajectory outside the error model -- the in-motion heading alignment
+and the end of a coasting (:mod:`kinsreplay.nav.init_motion`) -- end a segment: the recursion
+restarts at the last stored epoch before each and :meth:`RtsSmoother.apply` does not
+interpolate across it.  The alignment's smoothed heading is carried back to the rows before it
+by rotating them about the down axis (the gyros hold the heading relative to the alignment;
+1-sigma grows with the z-gyro bias's over the time to it); rows of the coasting interval also
+get their displacement from its start and their velocity rotated.
 """
 
 from __future__ import annotations
@@ -38,7 +46,7 @@ from pathlib import Path
 import numpy as np
 from numba import njit
 
-from kinsreplay.nav._error_state import ATT, N_STATES, POS, VEL
+from kinsreplay.nav._error_state import ATT, BG, N_STATES, POS, VEL
 from kinsreplay.nav.attitude import euler_to_quat, quat_from_rotvec, quat_mul, quat_normalize, quat_to_euler
 from kinsreplay.nav.earth import radii
 
@@ -47,20 +55,23 @@ _N_VAR = N_STATES + 1  # diag of P + cov(psi_N, psi_E)
 
 @njit(cache=True)
 def _backward_kernel(phi: np.ndarray, pm: np.ndarray, pp: np.ndarray, x: np.ndarray,
-                     s_next: np.ndarray, ps_next: np.ndarray, phi_next: np.ndarray,
-                     pm_next: np.ndarray, x_next: np.ndarray, have_next: bool,
+                     restart: np.ndarray, s_next: np.ndarray, ps_next: np.ndarray,
+                     phi_next: np.ndarray, pm_next: np.ndarray, x_next: np.ndarray, have_next: bool,
                      s_out: np.ndarray, var_out: np.ndarray) -> None:
     """Backward recursion over one stored block (epochs in time order, processed last to first).
 
     ``s_next``/``ps_next`` (in place) carry the smoothed error and covariance of the epoch after
     the block (``have_next`` False at the very end); ``phi_next``, ``pm_next``, ``x_next`` are
-    that epoch's stored transition, prior and update.  Writes ``s_out`` (J, N_STATES) and
-    ``var_out`` (J, 16) for the block's epochs.
+    that epoch's stored transition, prior and update.  ``restart[j]`` True starts the recursion
+    afresh at epoch j (the last one before a reset of the forward trajectory, which the error
+    model does not describe).  Writes ``s_out`` (J, N_STATES) and ``var_out`` (J, 24).
     """
     J = phi.shape[0]
     n = N_STATES
     for jj in range(J):
         j = J - 1 - jj
+        if restart[j]:
+            have_next = False
         if not have_next:
             s = np.zeros(n)
             Ps = pp[j].copy()
@@ -94,19 +105,39 @@ def _backward_kernel(phi: np.ndarray, pm: np.ndarray, pp: np.ndarray, x: np.ndar
 
 @njit(cache=True)
 def _apply_kernel(t: np.ndarray, sol: np.ndarray, te: np.ndarray, s_plus: np.ndarray,
-                  s_minus: np.ndarray, var: np.ndarray, out: np.ndarray) -> None:
+                  s_minus: np.ndarray, var: np.ndarray, restart: np.ndarray, transfer: np.ndarray,
+                  anchor: np.ndarray, out: np.ndarray) -> None:
     """Correct forward solution rows ``sol`` (N, 19: time, lat, lon, h, v(3), roll, pitch,
-    heading, 9 sigmas) with the interpolated smoothed error; result in ``out``."""
+    heading, 9 sigmas) with the interpolated smoothed error; result in ``out``.
+
+    ``restart`` (per stored epoch, from :func:`_backward_kernel`): no interpolation from the
+    epoch before a reset of the forward trajectory to the one after.
+    ``transfer`` = [t_coast, t_reset, delta, heading variance at the reset, index of the first
+    stored epoch at or after t_reset] carries the in-motion heading alignment back to the rows
+    before it (index -1: none); ``anchor`` = [set, lat, lon, h] (in place, kept
+    across calls) is the smoothed position of the last row before the coasting began.
+    """
     J = te.shape[0]
     e = np.zeros(N_STATES)
     vv = np.zeros(_N_VAR)
+    t_coast = transfer[0]
+    t_reset = transfer[1]
+    delta = transfer[2]
+    jb = int(transfer[4])
+    cd = math.cos(delta)
+    sd = math.sin(delta)
     j = 0
     for k in range(t.shape[0]):
         tk = t[k]
         while j < J and te[j] <= tk:
             j += 1
         # epochs j-1 (<= tk) and j (> tk)
-        if j == 0:
+        pre = jb >= 0 and tk < t_reset
+        if 0 < j < J and restart[j - 1]:
+            # between the last epoch before a reset and the reset: no interpolation across it
+            e[:] = s_plus[j - 1]
+            vv[:] = var[j - 1]
+        elif j == 0:
             e[:] = s_minus[0]
             vv[:] = var[0]
         elif j == J:
@@ -141,6 +172,38 @@ def _apply_kernel(t: np.ndarray, sol: np.ndarray, te: np.ndarray, s_plus: np.nda
         out[k, 16] = math.sqrt(max(var_r, 0.0))
         out[k, 17] = math.sqrt(max(var_p, 0.0))
         out[k, 18] = math.sqrt(max(vv[ATT + 2], 0.0)) if math.isfinite(sol[k, 18]) else np.nan
+        if pre:
+            _transfer_back(out, k, tk, t_coast, t_reset, cd, sd, delta, transfer[3], vv[BG + 2], anchor)
+
+
+@njit(cache=True)
+def _transfer_back(out: np.ndarray, k: int, tk: float, t_coast: float, t_reset: float, cd: float,
+                   sd: float, delta: float, var_head: float, var_bgz: float, anchor: np.ndarray) -> None:
+    """Row ``k`` lies before the in-motion heading alignment: rotate it by the alignment's
+    heading change ``delta`` (rad) about the down axis.  The heading relative to the alignment
+    comes from the gyros, so its variance is that at the alignment plus the z-gyro bias's over
+    the time to it.  While coasting (``tk >= t_coast``) the displacement from the anchor (the
+    last row before the coasting) and the velocity were dead-reckoned along the wrong heading
+    and are rotated too; before it the GNSS and the stillness held them and they stay."""
+    head = out[k, 9] + delta
+    out[k, 9] = head - 2.0 * math.pi * math.floor(head / (2.0 * math.pi))
+    dtr = t_reset - tk
+    out[k, 18] = math.sqrt(max(var_head, 0.0) + max(var_bgz, 0.0) * dtr * dtr)
+    if tk < t_coast or anchor[0] == 0.0:
+        anchor[0] = 1.0
+        anchor[1] = out[k, 1]
+        anchor[2] = out[k, 2]
+        anchor[3] = out[k, 3]
+        return
+    RM, RN = radii(anchor[1])
+    dn = (out[k, 1] - anchor[1]) * (RM + anchor[3])
+    de = (out[k, 2] - anchor[2]) * (RN + anchor[3]) * math.cos(anchor[1])
+    out[k, 1] = anchor[1] + (cd * dn - sd * de) / (RM + anchor[3])
+    out[k, 2] = anchor[2] + (sd * dn + cd * de) / ((RN + anchor[3]) * math.cos(anchor[1]))
+    vn = out[k, 4]
+    ve = out[k, 5]
+    out[k, 4] = cd * vn - sd * ve
+    out[k, 5] = sd * vn + cd * ve
 
 
 _SOL_FIELDS = ("time_s", "lat_rad", "lon_rad", "alt_m", "vn_mps", "ve_mps", "vd_mps", "roll_rad",
@@ -164,6 +227,31 @@ class RtsSmoother:
         self._s_plus: np.ndarray | None = None
         self._s_minus: np.ndarray | None = None
         self._var: np.ndarray | None = None
+        self._t_coast = math.inf
+        self._reset: tuple[float, float] | None = None   # (time s, heading change rad)
+        self._transfer = np.array([math.inf, math.inf, 0.0, 0.0, -1.0])
+        self._anchor = np.zeros(4)
+        self._breaks: list[float] = []
+        self._restart = np.zeros(0, dtype=np.bool_)
+
+    def note_coasting(self, t: float) -> None:
+        """The forward filter began coasting at ``t`` (s): moving with the heading unknown."""
+        if self._reset is None:
+            self._t_coast = t
+
+    def note_coasting_end(self, t: float) -> None:
+        """Coasting ended at ``t`` (s) without the alignment: the forward filter put its
+        position and velocity onto the fix, so the backward pass restarts there."""
+        if self._reset is None:
+            self._t_coast = math.inf
+            self._breaks.append(t)
+
+    def note_heading_reset(self, t: float, change_rad: float) -> None:
+        """The forward filter aligned its heading in motion at ``t`` (s), by ``change_rad``:
+        the backward pass restarts there, and :meth:`apply` carries the alignment back."""
+        if self._reset is None:
+            self._reset = (t, change_rad)
+            self._breaks.append(t)
 
     def add_block(self, t: np.ndarray, phi: np.ndarray, pm: np.ndarray, pp: np.ndarray,
                   x: np.ndarray) -> None:
@@ -197,21 +285,35 @@ class RtsSmoother:
         x_next = np.zeros(n)
         have = False
         end = J
+        if self._blocks:
+            te[:] = np.concatenate([np.load(base / "t.npy") for base, _count in self._blocks])
+        # each reset of the forward trajectory ends a segment: the last stored epoch before it
+        restart = np.zeros(J, dtype=np.bool_)
+        for t_break in self._breaks:
+            j = int(np.searchsorted(te, t_break, side="left"))
+            if 0 < j < J:
+                restart[j - 1] = True
+        jb = int(np.searchsorted(te, self._reset[0], side="left")) if self._reset is not None else J
         for base, count in reversed(self._blocks):
             start = end - count
-            load = {k: np.load(base / f"{k}.npy", mmap_mode="r") for k in ("t", "phi", "pm", "pp", "x")}
+            load = {k: np.load(base / f"{k}.npy", mmap_mode="r") for k in ("phi", "pm", "pp", "x")}
             s_blk = np.zeros((count, n))
             v_blk = np.zeros((count, _N_VAR))
             _backward_kernel(np.asarray(load["phi"]), np.asarray(load["pm"]), np.asarray(load["pp"]),
-                             np.asarray(load["x"]), s_next, ps_next, phi_next, pm_next, x_next, have,
-                             s_blk, v_blk)
+                             np.asarray(load["x"]), restart[start:end], s_next, ps_next, phi_next,
+                             pm_next, x_next, have, s_blk, v_blk)
             have = True
-            te[start:end] = load["t"]
             s_plus[start:end] = s_blk
             s_minus[start:end] = s_blk + np.asarray(load["x"])
             var[start:end] = v_blk
             end = start
         self._te, self._s_plus, self._s_minus, self._var = te, s_plus, s_minus, var
+        self._restart = restart
+        if self._reset is not None and jb < J:
+            # the heading the smoother gives the alignment epoch, carried back by the gyros
+            t_reset, change = self._reset
+            self._transfer[:] = (min(self._t_coast, t_reset), t_reset, change - s_minus[jb, ATT + 2],
+                                 var[jb, ATT + 2], jb)
         self._dir.cleanup()
         self._blocks = []
 
@@ -225,7 +327,7 @@ class RtsSmoother:
         sol = np.column_stack([np.asarray(solution[f], dtype=float) for f in _SOL_FIELDS])
         res = np.empty_like(sol)
         _apply_kernel(np.ascontiguousarray(sol[:, 0]), sol, self._te, self._s_plus, self._s_minus,
-                      self._var, res)
+                      self._var, self._restart, self._transfer, self._anchor, res)
         for i, f in enumerate(_SOL_FIELDS):
             out[f] = res[:, i]
         return out
