@@ -148,6 +148,17 @@ def errors(sol: np.ndarray, truth: np.ndarray) -> Errors:
                   speed=np.sqrt(tr["vn_mps"] ** 2 + tr["ve_mps"] ** 2 + tr["vd_mps"] ** 2))
 
 
+def recovery_bound_s(sigma_m: float, rate_hz: float, threshold_m: float, prob: float = 0.5) -> float:
+    """Least time after an outage before *any* filter's horizontal error is within
+    ``threshold_m`` with probability ``prob``, when the error at the outage's end is well above
+    it and only the fixes can remove it: an offset estimated from N fixes of white noise
+    ``sigma_m`` per axis has sigma / sqrt(N) per axis (the Cramer-Rao bound; the INS carries
+    the relative motion), and a 2-D Gaussian of that sigma is within r with probability
+    1 - exp(-r^2 / (2 sigma_N^2)) (Rayleigh).  N / ``rate_hz`` s."""
+    n = sigma_m**2 * (-2.0 * math.log(1.0 - prob)) / threshold_m**2
+    return float(n / rate_hz)
+
+
 def recovery_s(t: np.ndarray, err: np.ndarray, outage_end: float, threshold: float,
                hold_s: float = 5.0) -> float:
     """Seconds after ``outage_end`` until |err| is within ``threshold`` and stays there ``hold_s``

@@ -167,6 +167,7 @@ def main() -> None:
     print(f"initial state: {how}")
     t_eval = init.time_s + 300.0
     sn = base["sensors"]["gnss"]
+    white_sigma, gnss_rate = float(sn["pos_noise_h_m"]), float(sn["rate_hz"])
     if args.white_gnss:
         print(f"GNSS: white noise only ({sn['pos_noise_h_m']} m / {sn['pos_noise_v_m']} m, "
               f"{sn['vel_noise_mps']} m/s; --white-gnss: the issue's conditions)")
@@ -228,7 +229,9 @@ def main() -> None:
     outs = [(a, d) for a, d in outs if a + d + 10.0 < e.t[-1]]
     speeds = ", ".join(f"{np.interp(a, e.t, e.speed):.1f}" for a, _ in outs)
     print(f"\n{len(outs)} x 60 s GNSS outage from t = {', '.join(f'{a:.0f}' for a, _ in outs)} s "
-          f"(true speed there {speeds} m/s); recovery by the DESIGN.md definition and, [in brackets], "
+          f"(true speed there {speeds} m/s); recovery by the DESIGN.md definition (bound: the least "
+          f"time in which averaging {gnss_rate:g} Hz fixes of {white_sigma} m white noise brings a "
+          "large error within the threshold with probability 1/2, for any filter) and, [in brackets], "
           "against twice the run's own p95 with GNSS:")
     cases = [("paper", "paper", False, {}), ("full, air (no NHC)", "full", False, {"vehicle": "air"}),
              ("full (NHC)", "full", False, {}),
@@ -246,10 +249,11 @@ def main() -> None:
         es = fc.errors(s, truth)
         res = [_outage(es, a, d, t_eval, outs) for a, d in outs]
         for o in res:
+            bound = fc.recovery_bound_s(white_sigma, gnss_rate, o["pos_thr"])
             print(f"  {label:26s} max horizontal {o['max_h']:8.2f} m; max roll {o['max_roll']:.3f} pitch "
                   f"{o['max_pitch']:.3f} heading {o['max_heading']:.3f} deg; recovery position "
-                  f"{o['pos_rec']:.2f} s (threshold {o['pos_thr']:.2f} m) [{o['pos_rec_run']:.2f} s, "
-                  f"{o['run_thr']:.2f} m], attitude {o['att_rec']:.2f} s")
+                  f"{o['pos_rec']:.2f} s (threshold {o['pos_thr']:.2f} m; bound {bound:.1f} s) "
+                  f"[{o['pos_rec_run']:.2f} s, {o['run_thr']:.2f} m], attitude {o['att_rec']:.2f} s")
         if len(res) > 1:
             med = {k: float(np.nanmedian([o[k] for o in res])) for k in res[0]}
             print(f"  {label:26s} MEDIAN of {len(res)}: max horizontal {med['max_h']:.2f} m; recovery "

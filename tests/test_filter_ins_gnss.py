@@ -198,7 +198,7 @@ def test_smoother_carries_the_in_motion_alignment_back(run, in_motion_run) -> No
     # the alignment's, carried back by the gyros, with a 1-sigma that says so
     ef = errors(sol, run)
     assert np.min(np.abs(ef["heading"][before])) * D > 60.0
-    assert np.max(np.abs(es["heading"][before])) * D < 0.4
+    assert np.max(np.abs(es["heading"][before])) * D < 0.3        # 0.17 measured
     hs = smooth["heading_std_rad"][before]
     assert np.all(np.isfinite(hs)) and np.all(np.diff(hs) <= 1e-12)   # shrinking toward the alignment
     assert np.mean(np.abs(es["heading"][before]) < 3.0 * hs) > 0.99

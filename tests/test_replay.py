@@ -411,3 +411,31 @@ def test_nav_error_is_at_the_reference_epochs(ins_gnss_run) -> None:
     np.testing.assert_allclose(err["down_m"], d, atol=1e-6)
     vn = np.interp(tr["time_s"], sol["time_s"], sol["vn_mps"]) - tr["vn_mps"]
     np.testing.assert_allclose(err["vn_mps"], vn, atol=1e-9)
+
+
+def test_in_motion_heading_end_to_end(recording: Path, tmp_path: Path) -> None:
+    """alignment.heading_source = 'in-motion': the heading comes from the GNSS track once the
+    vehicle moves; --smooth carries it back to the stationary start."""
+    from kinsreplay.replay.engine import run_replay
+    from kinsreplay.store import McapReader
+
+    cfg = tmp_path / "in-motion.toml"
+    cfg.write_text('[alignment]\nheading_source = "in-motion"\n')
+    with pytest.raises(KinsError, match="needs --mode ins-gnss"):
+        run_replay(recording, tmp_path / "a.mcap", _opts(mode="autonomous", config_path=cfg))
+    out = tmp_path / "in-motion.mcap"
+    stats = run_replay(recording, out, _opts(mode="ins-gnss", smooth=True, against="truth", config_path=cfg))
+    with McapReader(out) as r:
+        events = [m for m in r.read_messages("/replay/events")]
+        fwd = r.read("/nav/solution_forward")
+        err = r.read("/nav/error")
+    kinds = [e["kind"] for e in events]
+    t_align = [e["time_s"] for e in events if e["kind"] == "init_motion"]
+    assert "init_motion_coasting" in kinds and len(t_align) == 1
+    assert 60.0 < t_align[0] < 70.0                     # 60 s still, then moving off
+    assert np.all(np.isnan(fwd["heading_std_rad"][fwd["time_s"] < t_align[0] - 0.1]))
+    # smoothed: the whole run, the stationary start included, within a fraction of a degree
+    assert stats["errors"]["heading_deg"]["max_abs"] < 0.3
+    assert stats["errors"]["horizontal_m"]["p95_abs"] < 0.6
+    before = err["time_s"] < t_align[0]
+    assert np.max(np.abs(np.degrees(err["heading_rad"][before]))) < 0.3

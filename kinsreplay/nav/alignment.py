@@ -145,9 +145,12 @@ def _heading(cfg: dict[str, Any], mag: np.ndarray | None, t0: float, t1: float, 
              notes: list[str]) -> tuple[float, str, float, float]:
     """(true heading rad, how, 1-sigma rad, declination rad or NaN) by the configured source."""
     source = cfg["heading_source"]
-    if source not in ("auto", "magnetic", "configured", "reference"):
-        raise ConfigError(f"alignment.heading_source must be auto, magnetic, configured or reference, "
-                          f"got {source!r}")
+    if source not in ("auto", "magnetic", "configured", "reference", "in-motion"):
+        raise ConfigError(f"alignment.heading_source must be auto, magnetic, configured, reference or "
+                          f"in-motion, got {source!r}")
+    if source == "in-motion" and given is None:
+        raise ConfigError("alignment.heading_source = 'in-motion' is for replay --mode ins-gnss (the filter "
+                          "aligns the heading from the GNSS track once the vehicle moves)")
     cfg_std = math.radians(cfg["configured_heading_std_deg"])
     configured = float(cfg["initial_heading_deg"])
     mag_in = None
@@ -158,7 +161,7 @@ def _heading(cfg: dict[str, Any], mag: np.ndarray | None, t0: float, t1: float, 
         if keep.any():
             mag_in = m[keep]
 
-    if source == "reference" or (given is not None and source in ("auto", "configured")):
+    if source == "reference" or (given is not None and source in ("auto", "configured", "in-motion")):
         if given is None or not math.isfinite(given):
             raise InputError("alignment.heading_source = 'reference' but no reference heading was given")
         return float(np.mod(given, 2 * math.pi)), ("reference-heading" if source == "reference"

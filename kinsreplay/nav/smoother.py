@@ -30,11 +30,12 @@ and 24 variances (0.6 kB; 20 MB for the hour).
 
 Resets of the forward trajectory outside the error model -- the in-motion heading alignment
 and the end of a coasting (:mod:`kinsreplay.nav.init_motion`) -- end a segment: the recursion
-restarts at the last stored epoch before each and :meth:`RtsSmoother.apply` does not
-interpolate across it.  The alignment's smoothed heading is carried back to the rows before it
-by rotating them about the down axis (the gyros hold the heading relative to the alignment;
-1-sigma grows with the z-gyro bias's over the time to it); rows of the coasting interval also
-get their displacement from its start and their velocity rotated.
+drops what comes after each for the position, velocity and heading (the level and the sensor
+errors carry on) and :meth:`RtsSmoother.apply` does not interpolate across it.  The
+alignment's smoothed heading is carried back to the rows before it by rotating them about the
+down axis (the gyros hold the heading relative to the alignment; 1-sigma grows with the
+residual z-gyro bias over the time to it); rows of the coasting interval also get their
+displacement from its start and their velocity rotated.
 """
 
 from __future__ import annotations
@@ -62,16 +63,29 @@ def _backward_kernel(phi: np.ndarray, pm: np.ndarray, pp: np.ndarray, x: np.ndar
 
     ``s_next``/``ps_next`` (in place) carry the smoothed error and covariance of the epoch after
     the block (``have_next`` False at the very end); ``phi_next``, ``pm_next``, ``x_next`` are
-    that epoch's stored transition, prior and update.  ``restart[j]`` True starts the recursion
-    afresh at epoch j (the last one before a reset of the forward trajectory, which the error
-    model does not describe).  Writes ``s_out`` (J, N_STATES) and ``var_out`` (J, 24).
+    that epoch's stored transition, prior and update.  ``restart[j]`` True: epoch j is the last
+    one before a reset of the forward trajectory's position, velocity and heading, which the
+    error model does not describe; those states get nothing from after it (their smoothed
+    error and covariance gain are dropped), the level and the sensor errors carry on.
+    Writes ``s_out`` (J, N_STATES) and ``var_out`` (J, 24).
     """
     J = phi.shape[0]
     n = N_STATES
     for jj in range(J):
         j = J - 1 - jj
-        if restart[j]:
-            have_next = False
+        if have_next and restart[j]:
+            for i in range(3):
+                for idx in (POS + i, VEL + i):
+                    s_next[idx] = 0.0
+                    x_next[idx] = 0.0
+                    for b in range(n):
+                        ps_next[idx, b] = pm_next[idx, b]
+                        ps_next[b, idx] = pm_next[b, idx]
+            s_next[ATT + 2] = 0.0
+            x_next[ATT + 2] = 0.0
+            for b in range(n):
+                ps_next[ATT + 2, b] = pm_next[ATT + 2, b]
+                ps_next[b, ATT + 2] = pm_next[b, ATT + 2]
         if not have_next:
             s = np.zeros(n)
             Ps = pp[j].copy()
@@ -173,22 +187,28 @@ def _apply_kernel(t: np.ndarray, sol: np.ndarray, te: np.ndarray, s_plus: np.nda
         out[k, 17] = math.sqrt(max(var_p, 0.0))
         out[k, 18] = math.sqrt(max(vv[ATT + 2], 0.0)) if math.isfinite(sol[k, 18]) else np.nan
         if pre:
-            _transfer_back(out, k, tk, t_coast, t_reset, cd, sd, delta, transfer[3], vv[BG + 2], anchor)
+            _transfer_back(out, k, tk, t_coast, t_reset, cd, sd, delta, transfer[3],
+                           e[BG + 2] ** 2 + vv[BG + 2], anchor)
 
 
 @njit(cache=True)
 def _transfer_back(out: np.ndarray, k: int, tk: float, t_coast: float, t_reset: float, cd: float,
-                   sd: float, delta: float, var_head: float, var_bgz: float, anchor: np.ndarray) -> None:
+                   sd: float, delta: float, var_head: float, ms_bgz: float, anchor: np.ndarray) -> None:
     """Row ``k`` lies before the in-motion heading alignment: rotate it by the alignment's
     heading change ``delta`` (rad) about the down axis.  The heading relative to the alignment
-    comes from the gyros, so its variance is that at the alignment plus the z-gyro bias's over
-    the time to it.  While coasting (``tk >= t_coast``) the displacement from the anchor (the
-    last row before the coasting) and the velocity were dead-reckoned along the wrong heading
-    and are rotated too; before it the GNSS and the stillness held them and they stay."""
+    comes from the gyros, so its variance is the alignment's plus, over the time to it, the
+    mean square ``ms_bgz`` (rad^2/s^2) of the residual z-gyro bias the forward pass flew with
+    (the smoothed residual squared plus its variance).  (Taking that residual out as well halved
+    the error after a start without the b0 write-off, but tripled it on the shipped drive,
+    whose write-off at standstill knows the z bias better than the smoother's estimate carried
+    back from the motion, so it is not done.)  While coasting (``tk >= t_coast``) the
+    displacement from the anchor (the last row before the coasting) and the velocity were
+    dead-reckoned along the wrong heading and are rotated too; before it the GNSS and the
+    stillness held them and they stay."""
+    dtr = t_reset - tk
     head = out[k, 9] + delta
     out[k, 9] = head - 2.0 * math.pi * math.floor(head / (2.0 * math.pi))
-    dtr = t_reset - tk
-    out[k, 18] = math.sqrt(max(var_head, 0.0) + max(var_bgz, 0.0) * dtr * dtr)
+    out[k, 18] = math.sqrt(max(var_head, 0.0) + max(ms_bgz, 0.0) * dtr * dtr)
     if tk < t_coast or anchor[0] == 0.0:
         anchor[0] = 1.0
         anchor[1] = out[k, 1]

@@ -88,6 +88,10 @@ def initialise(reader: Any, path: str | Path, topics: dict[str, Any], mode: str,
     in_motion = False
     if config["alignment"]["heading_source"] == "reference":
         heading, heading_source = reference_heading(reader, topics), "reference"
+    elif config["alignment"]["heading_source"] == "in-motion":
+        if mode != "ins-gnss":
+            raise KinsError(f"alignment.heading_source = 'in-motion' needs --mode ins-gnss, not {mode}")
+        heading, heading_source, in_motion = 0.0, "gnss-velocity-in-motion", True
     elif mag is None or len(mag) == 0:
         mag = None
         heading = reference_heading(reader, topics)
