@@ -1,9 +1,11 @@
 """INS/GNSS filter accuracy on the simulated KINS drive: forward, smoothed, 60 s outage.
 
 Run as ``.venv/bin/python -m benchmarks.filter_ins_gnss [--seed N] [--duration S] [--outage-at S]
-[--outages N] [--outage-spacing S] [--white-gnss] [--set KEY=VALUE ...]`` (``--set``: an
-``ins_gnss`` key for every run, e.g. ``nhc_pitch_per_g_deg=0``).  The README figures:
-``--seed 1|2|3 --outages 5`` with and without ``--white-gnss``.
+[--outages N] [--outage-spacing S] [--white-gnss] [--real-car] [--main-cases]
+[--set KEY=VALUE ...]`` (``--set``: an ``ins_gnss`` key for every run, e.g.
+``nhc_pitch_per_g_deg=0``; ``--real-car``: the simulated car's body slips off its track, see
+:data:`REAL_CAR`; ``--main-cases``: fewer runs).  The README figures: ``--seed 1|2|3
+--outages 5`` with and without ``--white-gnss``.
 
 Two GNSS conditions: the default simulation (1.5 m / 3 m white position noise **plus** a 0.3 m,
 100 s Gauss-Markov error per axis) and, with ``--white-gnss``, the issue's own conditions (white
@@ -50,6 +52,10 @@ from kinsreplay import channels
 from kinsreplay.config import load_config
 from kinsreplay.nav.ins_gnss import InsGnssMode
 from kinsreplay.nav.kalman import chi2_mean_bounds
+
+#: --real-car: tyre slip of a passenger car (body sideslip about -1 deg at 0.5 g, sign aside)
+#: and centimetre-per-second suspension and road motion, lateral and vertical
+REAL_CAR = {"sideslip_per_g_deg": 2.0, "body_wander_mps": 0.03}
 
 
 def _nominal(e: fc.Errors, t_from: float) -> dict[str, float]:
@@ -121,6 +127,7 @@ def _outage(e: fc.Errors, a: float, d: float, t_from: float,
         nominal &= ~((e.t >= a2) & (e.t < a2 + d2 + 60.0))
     out = {"max_h": float(e.hor[w].max()), "pos_thr": float(2 * np.percentile(e.hor[pre], 95)),
            "run_thr": float(2 * np.percentile(e.hor[nominal], 95))}
+    out["end_h"] = float(np.interp(a + d, e.t, e.hor))
     out["pos_rec"] = fc.recovery_s(e.t, e.hor, a + d, out["pos_thr"])
     out["pos_rec_run"] = fc.recovery_s(e.t, e.hor, a + d, out["run_thr"])
     att_rec = []
@@ -145,10 +152,20 @@ def main() -> None:
                     help="override an ins_gnss key for every run (TOML value), e.g. nhc_pitch_per_g_deg=0")
     ap.add_argument("--white-gnss", action="store_true",
                     help="the issue's conditions: white GNSS position noise only (pos_corr_sigma_m = 0)")
+    ap.add_argument("--real-car", action="store_true",
+                    help="a car whose body is not exactly on its track: simulation.drive."
+                         f"sideslip_per_g_deg = {REAL_CAR['sideslip_per_g_deg']} and "
+                         f"body_wander_mps = {REAL_CAR['body_wander_mps']}")
+    ap.add_argument("--main-cases", action="store_true",
+                    help="only the default and 'air' runs with GNSS, and paper / full / full smoothed "
+                         "in the outages")
     args = ap.parse_args()
     base = load_config()
     if args.white_gnss:
         base["sensors"]["gnss"]["pos_corr_sigma_m"] = 0.0
+    if args.real_car:
+        base["simulation"]["drive"].update(REAL_CAR)
+        print(f"car body off its track (--real-car): {REAL_CAR}")
     for item in args.set:
         key, _, value = item.partition("=")
         base["ins_gnss"][key.strip()] = tomllib.loads(f"v = {value}")["v"]
@@ -183,11 +200,12 @@ def main() -> None:
     older = {"ins_gnss": {"estimate_gnss_bias": False, "consider_gnss_correlated_error": False,
                           "imu_body_misalignment_mrad": 0.0}}
     gnss_states = {"ins_gnss": {"position_psd_m2ps": 0.001}}
-    for label, over in (("full (default: GNSS error states; auto: ground, NHC)", {"ins_gnss": {}}),
-                        ("full, vehicle air (no NHC)", {"ins_gnss": {"vehicle": "air"}}),
-                        ("full, no GNSS error states, consider term = previous default (NHC)", previous),
-                        ("full, GNSS error states + position PSD 0.001 (NHC)", gnss_states),
-                        ("full, no GNSS states, no consider terms = older defaults (NHC)", older)):
+    throughout = [("full (default: GNSS error states; auto: ground, NHC)", {"ins_gnss": {}}),
+                  ("full, vehicle air (no NHC)", {"ins_gnss": {"vehicle": "air"}}),
+                  ("full, no GNSS error states, consider term = previous default (NHC)", previous),
+                  ("full, GNSS error states + position PSD 0.001 (NHC)", gnss_states),
+                  ("full, no GNSS states, no consider terms = older defaults (NHC)", older)]
+    for label, over in throughout[:2] if args.main_cases else throughout:
         cfg = copy.deepcopy(config)
         cfg["ins_gnss"].update(over["ins_gnss"])
         cfg["sensors"]["gyro"].update(over.get("gyro", {}))
@@ -229,9 +247,10 @@ def main() -> None:
     outs = [(a, d) for a, d in outs if a + d + 10.0 < e.t[-1]]
     speeds = ", ".join(f"{np.interp(a, e.t, e.speed):.1f}" for a, _ in outs)
     print(f"\n{len(outs)} x 60 s GNSS outage from t = {', '.join(f'{a:.0f}' for a, _ in outs)} s "
-          f"(true speed there {speeds} m/s); recovery by the DESIGN.md definition (bound: the least "
-          f"time in which averaging {gnss_rate:g} Hz fixes of {white_sigma} m white noise brings a "
-          "large error within the threshold with probability 1/2, for any filter) and, [in brackets], "
+          f"(true speed there {speeds} m/s); recovery by the DESIGN.md definition (bound: the time by "
+          f"which averaging {gnss_rate:g} Hz fixes of {white_sigma} m white noise brings an error "
+          "of 3 thresholds or more within the threshold with probability 1/2, for any forward "
+          "filter) and, [in brackets], "
           "against twice the run's own p95 with GNSS:")
     cases = [("paper", "paper", False, {}), ("full, air (no NHC)", "full", False, {"vehicle": "air"}),
              ("full (NHC)", "full", False, {}),
@@ -239,6 +258,8 @@ def main() -> None:
              ("full (NHC), GNSS st.+PSD", "full", False, gnss_states["ins_gnss"]),
              ("full, air, smooth", "full", True, {"vehicle": "air"}),
              ("full (NHC), smooth", "full", True, {})]
+    if args.main_cases:
+        cases = [c for c in cases if c[0] in ("paper", "full (NHC)", "full (NHC), smooth")]
     for label, est, smooth, over in cases:
         cfg = copy.deepcopy(config)
         cfg["ins_gnss"].update(over)
@@ -249,10 +270,14 @@ def main() -> None:
         es = fc.errors(s, truth)
         res = [_outage(es, a, d, t_eval, outs) for a, d in outs]
         for o in res:
-            bound = fc.recovery_bound_s(white_sigma, gnss_rate, o["pos_thr"])
+            # the bound holds for a forward filter whose error at the outage's end is well above
+            # the threshold (a smoother also uses the fixes after the recovery)
+            bound = (f"bound {fc.recovery_bound_s(white_sigma, gnss_rate, o['pos_thr']):.1f} s"
+                     if not smooth and o["end_h"] > 3.0 * o["pos_thr"] else "no bound")
             print(f"  {label:26s} max horizontal {o['max_h']:8.2f} m; max roll {o['max_roll']:.3f} pitch "
                   f"{o['max_pitch']:.3f} heading {o['max_heading']:.3f} deg; recovery position "
-                  f"{o['pos_rec']:.2f} s (threshold {o['pos_thr']:.2f} m; bound {bound:.1f} s) "
+                  f"{o['pos_rec']:.2f} s (threshold {o['pos_thr']:.2f} m, at the end {o['end_h']:.2f} m; "
+                  f"{bound}) "
                   f"[{o['pos_rec_run']:.2f} s, {o['run_thr']:.2f} m], attitude {o['att_rec']:.2f} s")
         if len(res) > 1:
             med = {k: float(np.nanmedian([o[k] for o in res])) for k in res[0]}

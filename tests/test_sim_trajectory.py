@@ -206,3 +206,40 @@ def test_drive_accelerations_are_a_cars(config: dict, drive) -> None:
     assert np.max(np.abs(a_long)) < max(c["max_accel_mps2"], c["max_decel_mps2"]) + 0.25
     assert np.max(np.abs(speed * yaw_rate)[moving]) < c["max_lateral_accel_mps2"] + 0.1
     assert np.max(np.abs(speed * yaw_rate)[moving]) > 1.5                # but it does corner
+
+
+def _body_velocity(tr, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    from kinsreplay.nav.attitude import quat_to_dcm_array
+
+    st_ = tr.states(t)
+    C = quat_to_dcm_array(st_.q_nb)                              # body -> NED
+    return np.einsum("nji,nj->ni", C, st_.v_ned), np.linalg.norm(st_.v_ned, axis=1)
+
+
+def test_drive_body_stays_on_its_track_unless_asked(config: dict, drive) -> None:
+    import copy
+
+    t = np.linspace(drive.start_s + 1.0, drive.end_s - 1.0, 3000)
+    vb, speed = _body_velocity(drive, t)
+    assert np.max(np.abs(vb[:, 1])) < 1e-5                       # the ideal car: no sideways velocity
+    cfg = copy.deepcopy(config)
+    cfg["simulation"]["drive"]["sideslip_per_g_deg"] = 2.0
+    slipping = drive_trajectory(cfg, 700.0)
+    vb2, speed2 = _body_velocity(slipping, t)
+    # closed form: sideways velocity V sin(beta), beta = 2 deg per g of lateral acceleration
+    # v^2 kappa, kappa from the ideal drive's heading rate (same road, same speed profile)
+    psi_rate = drive.states(t).omega_nb_b[:, 2]                  # ~ heading rate on a near-level road
+    a_lat = speed * psi_rate
+    expected = speed2 * np.sin(np.radians(2.0) * a_lat / 9.80665)
+    moving = speed > 3.0
+    assert np.max(np.abs(vb2[moving, 1])) > 0.05
+    assert np.allclose(np.abs(vb2[moving, 1]), np.abs(expected[moving]), atol=0.01)
+    cfg["simulation"]["drive"].pop("sideslip_per_g_deg")
+    cfg["simulation"]["drive"]["body_wander_mps"] = 0.03
+    wandering = drive_trajectory(cfg, 700.0)
+    vb3, speed3 = _body_velocity(wandering, t)
+    fast = speed3 > 5.0
+    for axis in (1, 2):
+        extra = vb3[fast, axis] - vb[fast, axis]
+        assert 0.02 < np.sqrt(np.mean(extra**2)) < 0.04          # 0.03 m/s RMS asked
+    assert np.allclose(wandering.states(t).v_ned, drive.states(t).v_ned)   # the track is unchanged

@@ -164,6 +164,17 @@ def _plan_speed(vmax: np.ndarray, stops: list[tuple[int, float]], a_acc: float,
     return v
 
 
+def smooth_wander(t: np.ndarray, seed: int, f_lo: float = 0.1, f_hi: float = 1.5,
+                  terms: int = 24) -> np.ndarray:
+    """A smooth zero-mean random signal of unit RMS at times ``t`` (s): a sum of ``terms``
+    sinusoids with frequencies uniform in [``f_lo``, ``f_hi``] Hz and random phases (so it can
+    be differentiated twice, as the trajectory's attitude must be)."""
+    rng = np.random.default_rng(seed)
+    f = rng.uniform(f_lo, f_hi, terms)
+    ph = rng.uniform(0.0, 2.0 * np.pi, terms)
+    return np.sqrt(2.0 / terms) * np.sin(2.0 * np.pi * f[None, :] * t[:, None] + ph[None, :]).sum(axis=1)
+
+
 def _hann_smooth(y: np.ndarray, width: int) -> np.ndarray:
     if width < 3:
         return y
@@ -227,9 +238,33 @@ def drive_trajectory(config: dict[str, Any], duration_s: float | None = None) ->
     body_pitch = math.radians(c["pitch_per_g_deg"]) * a_k / G_STD
     v_design = v_k[:, None] * np.column_stack([np.cos(theta) * np.cos(psi),
                                                np.cos(theta) * np.sin(psi), -np.sin(theta)])
-    angles = np.column_stack([psi, theta, roll, np.zeros_like(psi), body_pitch])
+    sideslip = np.zeros_like(psi)
     info = {"scenario": "drive", "laps": str(laps), "road_length_m": f"{n * _DS:.1f}",
             "distance_m": f"{s_k[-1]:.1f}", "lap_duration_s": f"{one_lap:.1f}",
             "start": f"{c['start_lat_deg']} N {c['start_lon_deg']} E"}
+    # optional, not in the shipped scenario (keys absent = the ideal car above, every recording
+    # unchanged): a real car's body is not exactly on its track -- tyre slip turns it off the
+    # velocity in proportion to the lateral acceleration, and suspension and road move it
+    # sideways and up and down by centimetres per second -- which is what the filter's
+    # non-holonomic-constraint noise stands for
+    slip_per_g = c.get("sideslip_per_g_deg")
+    wander = c.get("body_wander_mps")
+    if slip_per_g is not None or wander is not None:
+        lat_v = np.zeros_like(psi)
+        up_v = np.zeros_like(psi)
+        if slip_per_g is not None:
+            lat_v += v_k * math.radians(float(slip_per_g)) * v_k**2 * kap / G_STD
+        if wander is not None:
+            if not float(wander) >= 0.0:
+                raise ValueError(f"simulation.drive.body_wander_mps must not be negative, got {wander}")
+            scale = float(wander) * np.minimum(v_k / 5.0, 1.0)
+            lat_v += scale * smooth_wander(t_k, seed=11)
+            up_v += scale * smooth_wander(t_k, seed=12)
+        speed = np.maximum(v_k, 0.5)
+        sideslip = np.arcsin(np.clip(lat_v / speed, -0.2, 0.2))
+        body_pitch = body_pitch + np.arcsin(np.clip(up_v / speed, -0.2, 0.2))
+        info["car_body"] = (f"sideslip {slip_per_g or 0:g} deg/g, wander {wander or 0:g} m/s 1-sigma "
+                            "lateral and vertical")
+    angles = np.column_stack([psi, theta, roll, sideslip, body_pitch])
     return Trajectory(t_k, v_design, angles, math.radians(c["start_lat_deg"]),
                       math.radians(c["start_lon_deg"]), c["start_alt_m"], None, "drive", info)
