@@ -148,13 +148,14 @@ def errors(sol: np.ndarray, truth: np.ndarray) -> Errors:
                   speed=np.sqrt(tr["vn_mps"] ** 2 + tr["ve_mps"] ** 2 + tr["vd_mps"] ** 2))
 
 
-def recovery_bound_s(sigma_m: float, rate_hz: float, threshold_m: float, prob: float = 0.5) -> float:
-    """Least time after an outage before *any* filter's horizontal error is within
-    ``threshold_m`` with probability ``prob``, when the error at the outage's end is well above
-    it and only the fixes can remove it: an offset estimated from N fixes of white noise
-    ``sigma_m`` per axis has sigma / sqrt(N) per axis (the Cramer-Rao bound; the INS carries
-    the relative motion), and a 2-D Gaussian of that sigma is within r with probability
-    1 - exp(-r^2 / (2 sigma_N^2)) (Rayleigh).  N / ``rate_hz`` s."""
+def recovery_from_fixes_s(sigma_m: float, rate_hz: float, threshold_m: float, prob: float = 0.5) -> float:
+    """Time after an outage by which averaging the fixes *alone* puts the horizontal error
+    within ``threshold_m`` with probability ``prob``: an offset estimated from N fixes of white
+    noise ``sigma_m`` per axis, with no prior, has sigma / sqrt(N) per axis (the INS carries the
+    relative motion), and a 2-D Gaussian of that sigma is within r with probability
+    1 - exp(-r^2 / (2 sigma_N^2)) (Rayleigh); N / ``rate_hz`` s.  A filter also has its own
+    prior from before the outage, so it can be faster when that prior is good, but this is the
+    scale of re-learning an offset the INS does not know."""
     n = sigma_m**2 * (-2.0 * math.log(1.0 - prob)) / threshold_m**2
     return float(n / rate_hz)
 

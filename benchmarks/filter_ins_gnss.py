@@ -247,10 +247,10 @@ def main() -> None:
     outs = [(a, d) for a, d in outs if a + d + 10.0 < e.t[-1]]
     speeds = ", ".join(f"{np.interp(a, e.t, e.speed):.1f}" for a, _ in outs)
     print(f"\n{len(outs)} x 60 s GNSS outage from t = {', '.join(f'{a:.0f}' for a, _ in outs)} s "
-          f"(true speed there {speeds} m/s); recovery by the DESIGN.md definition (bound: the time by "
-          f"which averaging {gnss_rate:g} Hz fixes of {white_sigma} m white noise brings an error "
-          "of 3 thresholds or more within the threshold with probability 1/2, for any forward "
-          "filter) and, [in brackets], "
+          f"(true speed there {speeds} m/s); recovery by the DESIGN.md definition (fixes alone: the "
+          f"median time in which averaging {gnss_rate:g} Hz fixes of {white_sigma} m white noise, "
+          "without a prior, brings an error of 3 thresholds or more within the threshold) and, "
+          "[in brackets], "
           "against twice the run's own p95 with GNSS:")
     cases = [("paper", "paper", False, {}), ("full, air (no NHC)", "full", False, {"vehicle": "air"}),
              ("full (NHC)", "full", False, {}),
@@ -270,14 +270,14 @@ def main() -> None:
         es = fc.errors(s, truth)
         res = [_outage(es, a, d, t_eval, outs) for a, d in outs]
         for o in res:
-            # the bound holds for a forward filter whose error at the outage's end is well above
-            # the threshold (a smoother also uses the fixes after the recovery)
-            bound = (f"bound {fc.recovery_bound_s(white_sigma, gnss_rate, o['pos_thr']):.1f} s"
-                     if not smooth and o["end_h"] > 3.0 * o["pos_thr"] else "no bound")
+            # the fixes-alone scale applies to a forward filter whose error at the outage's end is
+            # well above the threshold (a smoother also uses the fixes after the recovery)
+            alone = (f"fixes alone {fc.recovery_from_fixes_s(white_sigma, gnss_rate, o['pos_thr']):.1f} s"
+                     if not smooth and o["end_h"] > 3.0 * o["pos_thr"] else "fixes alone -")
             print(f"  {label:26s} max horizontal {o['max_h']:8.2f} m; max roll {o['max_roll']:.3f} pitch "
                   f"{o['max_pitch']:.3f} heading {o['max_heading']:.3f} deg; recovery position "
                   f"{o['pos_rec']:.2f} s (threshold {o['pos_thr']:.2f} m, at the end {o['end_h']:.2f} m; "
-                  f"{bound}) "
+                  f"{alone}) "
                   f"[{o['pos_rec_run']:.2f} s, {o['run_thr']:.2f} m], attitude {o['att_rec']:.2f} s")
         if len(res) > 1:
             med = {k: float(np.nanmedian([o[k] for o in res])) for k in res[0]}

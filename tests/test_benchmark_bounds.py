@@ -7,23 +7,23 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from benchmarks.filter_common import recovery_bound_s, recovery_s
+from benchmarks.filter_common import recovery_from_fixes_s, recovery_s
 
 
-def test_recovery_bound_closed_form() -> None:
+def test_recovery_from_fixes_closed_form() -> None:
     # 1.5 m white fixes at 10 Hz, threshold 0.4 m, median: N = 1.5^2 * 2 ln 2 / 0.4^2 = 19.5 fixes
-    assert recovery_bound_s(1.5, 10.0, 0.4) == pytest.approx(1.5**2 * 2 * np.log(2) / 0.16 / 10.0)
-    assert recovery_bound_s(1.5, 10.0, 0.4) == pytest.approx(1.9495, abs=1e-4)
+    assert recovery_from_fixes_s(1.5, 10.0, 0.4) == pytest.approx(1.5**2 * 2 * np.log(2) / 0.16 / 10.0)
+    assert recovery_from_fixes_s(1.5, 10.0, 0.4) == pytest.approx(1.9495, abs=1e-4)
     # 95 %: -2 ln 0.05 = 5.99 -> 84 fixes
-    assert recovery_bound_s(1.5, 10.0, 0.4, prob=0.95) == pytest.approx(8.42, abs=0.01)
+    assert recovery_from_fixes_s(1.5, 10.0, 0.4, prob=0.95) == pytest.approx(8.42, abs=0.01)
 
 
 @settings(max_examples=20, deadline=None)
 @given(st.floats(0.5, 3.0), st.floats(0.2, 1.5), st.sampled_from([0.5, 0.9]))
-def test_recovery_bound_against_monte_carlo(sigma: float, thr: float, prob: float) -> None:
+def test_recovery_from_fixes_against_monte_carlo(sigma: float, thr: float, prob: float) -> None:
     # independent check: the mean of N 2-D fixes is within thr with probability prob
     rate = 10.0
-    n = max(int(round(recovery_bound_s(sigma, rate, thr, prob) * rate)), 1)
+    n = max(int(round(recovery_from_fixes_s(sigma, rate, thr, prob) * rate)), 1)
     rng = np.random.default_rng(1)
     trials = 4000
     mean = rng.normal(0.0, sigma, size=(trials, n, 2)).mean(axis=1) if n <= 400 else \
