@@ -62,12 +62,21 @@ def heading_reset(nav: np.ndarray, P: np.ndarray, vel: np.ndarray, heading_std: 
     dq = np.array([math.cos(0.5 * d), 0.0, 0.0, math.sin(0.5 * d)])
     nav[0:4] = quat_normalize(quat_mul(dq, nav[0:4]))
     velocity_reset(nav, P, vel, vel_std)
-    n = P.shape[0]
-    for j in range(n):
-        P[ATT + 2, j] = 0.0
-        P[j, ATT + 2] = 0.0
-    P[ATT + 2, ATT + 2] = heading_std * heading_std
+    _reset_rows(P, ATT + 2, np.array([heading_std * heading_std]))
     return d
+
+
+@njit(cache=True)
+def _reset_rows(P: np.ndarray, first: int, variances: np.ndarray) -> None:
+    """Zero the rows/columns ``first .. first + len(variances) - 1`` of ``P`` and put
+    ``variances`` on their diagonal (the states are re-initialised, uncorrelated)."""
+    n = P.shape[0]
+    for i in range(variances.shape[0]):
+        for j in range(n):
+            P[first + i, j] = 0.0
+            P[j, first + i] = 0.0
+    for i in range(variances.shape[0]):
+        P[first + i, first + i] = variances[i]
 
 
 @njit(cache=True)
@@ -76,13 +85,7 @@ def velocity_reset(nav: np.ndarray, P: np.ndarray, vel: np.ndarray, vel_std: flo
     velocity rows/columns of ``P`` to ``vel_std^2`` (m^2/s^2) on the diagonal."""
     for i in range(3):
         nav[4 + i] = vel[i]
-    n = P.shape[0]
-    for i in range(3):
-        for j in range(n):
-            P[VEL + i, j] = 0.0
-            P[j, VEL + i] = 0.0
-    for i in range(3):
-        P[VEL + i, VEL + i] = vel_std * vel_std
+    _reset_rows(P, VEL, np.full(3, vel_std * vel_std))
 
 
 @njit(cache=True)
@@ -100,10 +103,4 @@ def position_reset(nav: np.ndarray, P: np.ndarray, y: np.ndarray, r: np.ndarray)
     nav[7] = lat - y[0] / (RM + h)
     nav[8] = nav[8] - y[1] / ((RN + h) * math.cos(lat))
     nav[9] = h + y[2]
-    n = P.shape[0]
-    for i in range(3):
-        for j in range(n):
-            P[POS + i, j] = 0.0
-            P[j, POS + i] = 0.0
-    for i in range(3):
-        P[POS + i, POS + i] = r[i]
+    _reset_rows(P, POS, r[:3].copy())
