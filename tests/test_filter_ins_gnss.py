@@ -291,6 +291,8 @@ def test_configuration_errors_are_one_line_config_errors(run) -> None:
         InsGnssMode(config(lever_arm_m=[1.0, 2.0]), init)
     with pytest.raises(ConfigError, match="nhc_pitch_per_g_deg must not be negative"):
         InsGnssMode(config(nhc_pitch_per_g_deg=-1.0), init)
+    with pytest.raises(ConfigError, match="init_motion_coast_max_s must not be negative, got -5.0"):
+        InsGnssMode(config(init_motion_coast_max_s=-5.0), init)
 
 
 def test_gnss_error_estimate_decays_with_its_gauss_markov_process() -> None:

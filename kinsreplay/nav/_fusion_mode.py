@@ -207,7 +207,8 @@ class FusionMode:
         self._vehicle_switches(cfg)
         cfg[K.C_NHC_STD] = ig["nhc_std_mps"]
         cfg[K.C_NHC_MIN_SPEED] = ig["nhc_min_speed_mps"]
-        for key in ("nhc_std_mps", "nhc_pitch_per_g_deg", "nhc_min_speed_mps"):
+        for key in ("nhc_std_mps", "nhc_pitch_per_g_deg", "nhc_min_speed_mps", "init_motion_speed_mps",
+                    "init_motion_coast_speed_mps", "init_motion_coast_max_s"):
             if not ig[key] >= 0.0:
                 raise ConfigError(f"ins_gnss.{key} must not be negative, got {ig[key]}")
         cfg[K.C_NHC_PITCH_G] = ig["nhc_pitch_per_g_deg"] * DEG
