@@ -82,8 +82,14 @@ def test_alignment_turns_to_the_track_and_ends_the_pending_state() -> None:
     nav, P, cfg, misc, active = _state(heading_deg=10.0)
     ev = np.zeros((8, 4))
     n = _step(nav, P, cfg, misc, active, _fix(20.0, 0.0, 0.0, (1.0, 0.0, 0.0)), ev, 0)   # coasting
+    RM0, _ = radii(LAT)
+    nav[7] += 10.0 / (RM0 + H)                   # dead-reckoned 10 m north along the wrong heading
     n = _step(nav, P, cfg, misc, active, _fix(22.0, 5.0, 5.0, (0.0, 4.0, 0.0)), ev, n)   # 4 m/s east
-    assert n == 2 and ev[1, 1] == 3.0
+    assert n == 3 and ev[1, 1] == 3.0 and ev[2, 1] == 7.0
+    # the gap the smoother bridges: the fix minus the dead reckoning turned by the 80 deg change
+    c, s_ = math.cos(math.radians(80.0)), math.sin(math.radians(80.0))
+    assert ev[2, 2] == pytest.approx(5.0 - 10.0 * c, abs=1e-5)
+    assert ev[2, 3] == pytest.approx(5.0 - 10.0 * s_, abs=1e-5)
     roll, pitch, head = quat_to_euler(nav[0:4])
     assert head == pytest.approx(math.pi / 2, abs=1e-12)            # the track: due east
     assert ev[1, 2] == pytest.approx(math.radians(80.0), abs=1e-9)  # the change applied

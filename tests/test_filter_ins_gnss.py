@@ -354,3 +354,20 @@ def test_nonholonomic_vertical_noise_follows_the_suspension_pitch() -> None:
         res[k] = (float(np.max(e["hor"][w])), float(np.std(e["pitch"][e["t"] > 100.0]) * D))
     assert res[0.0][0] == pytest.approx(2.71, abs=0.1) and res[20.0][0] == pytest.approx(1.49, abs=0.1)
     assert res[20.0][1] < 0.7 * res[0.0][1]        # pitch STD 0.022 vs 0.036 deg
+
+
+def test_smoother_bridges_a_long_coasting(run) -> None:
+    # aligning only at 12 m/s: 13 s of dead reckoning along a heading 70 deg wrong
+    init = initial_state(run, heading_err_deg=70.0, method="stationary-level+heading-unknown")
+    mode = InsGnssMode(config(init_motion_speed_mps=12.0), init, "full", smooth=True)
+    sol, _inn, _bias, events = run_mode(mode, run)
+    smooth = np.concatenate([mode.smoothed(sol[i:i + 7000]) for i in range(0, len(sol), 7000)])
+    t_coast = [t for t, k, _d in events if k == "init_motion_coasting"][0]
+    t_align = [t for t, k, _d in events if k == "init_motion"][0]
+    assert t_align - t_coast > 10.0
+    assert any(k == "init_motion_coasting_gap" for _t, k, _d in events)
+    ef, es = errors(sol, run), errors(smooth, run)
+    w = (ef["t"] >= t_coast) & (ef["t"] < t_align)
+    assert ef["hor"][w].max() > 50.0                  # forward: 107 m measured
+    assert es["hor"][w].max() < 0.6                   # rotated and bridged: 0.27 m measured
+    assert np.abs(es["vn"][w]).max() < 0.2 and np.abs(es["ve"][w]).max() < 0.2

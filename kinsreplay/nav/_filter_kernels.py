@@ -30,7 +30,9 @@ and ``C_*`` indices below.  Event codes: 1 mode switch (a = new mode, b = old mo
 rad; the position is also moved onto the fix when the vehicle coasted), 4 gate bypassed after
 a streak of rejections (a = source), 5 heading still unknown and the vehicle moving: coasting,
 GNSS withheld until the alignment (a = GNSS speed, m/s), 6 coasting ended without the alignment,
-position and velocity put back onto the fix (a = its duration s, b = 0 stopped, 1 too long).
+position and velocity put back onto the fix (a = its duration s, b = 0 stopped, 1 too long),
+7 after an alignment that ended a coasting: what its dead reckoning, turned to the track,
+missed at the fix (a = north, b = east, m).
 """
 
 from __future__ import annotations
@@ -55,7 +57,7 @@ from kinsreplay.nav._error_state import (
 )
 from kinsreplay.nav._strapdown_kernels import strapdown_step
 from kinsreplay.nav.attitude import quat_to_euler
-from kinsreplay.nav.earth import gravity
+from kinsreplay.nav.earth import gravity, radii
 from kinsreplay.nav.init_motion import heading_reset, position_reset, velocity_reset
 from kinsreplay.nav.kalman import (
     discretize_diag,
@@ -168,7 +170,8 @@ M_LAST_FX = 37
 M_PEND_MOVING = 38  # heading pending and the vehicle has moved: coasting until the alignment
 M_N_COAST = 39      # GNSS epochs withheld while coasting to the in-motion alignment
 M_COAST_T0 = 40     # time the coasting began, s
-N_MISC = 42
+M_COAST_POS = 41    # 41, 42, 43: INS lat, lon (rad), h (m) when the coasting began
+N_MISC = 45
 
 SOL_COLS = 21  # time, lat, lon, h, v(3), roll, pitch, heading, pos std(3), vel std(3), att std(3), mode, used
 INN_COLS = 8   # time, source, dim, nis, rejected, r0, r1, r2
@@ -200,16 +203,32 @@ def _pending_heading(nav, P, vel, fix, tg, tk, std, dstd, lever, bias, y, H, r, 
     state = misc[M_PEND_MOVING]
     if speed >= cfg[C_INIT_SPEED]:
         d = heading_reset(nav, P, vel, cfg[C_INIT_HEAD_STD], cfg[C_INIT_VEL_STD])
+        gap_n = 0.0
+        gap_e = 0.0
         if state == 1.0:
+            # what the coasting's dead reckoning, turned to the track, misses at the fix
+            # (N, E m), for the smoother's bridge over the coasting interval
+            RM, RN = radii(misc[M_COAST_POS])
+            kn = RM + misc[M_COAST_POS + 2]
+            ke = (RN + misc[M_COAST_POS + 2]) * math.cos(misc[M_COAST_POS])
+            dn = (nav[7] - misc[M_COAST_POS]) * kn
+            de = (nav[8] - misc[M_COAST_POS + 1]) * ke
             _onto_fix(nav, P, fix, tg, tk, std, dstd, lever, bias, y, H, r)
+            gap_n = (nav[7] - misc[M_COAST_POS]) * kn - (math.cos(d) * dn - math.sin(d) * de)
+            gap_e = (nav[8] - misc[M_COAST_POS + 1]) * ke - (math.sin(d) * dn + math.cos(d) * de)
         active[ATT + 2] = 1.0
         misc[M_HEADING_PENDING] = 0.0
         misc[M_PEND_MOVING] = 0.0
-        return _event(ev, n_ev, tg, 3.0, d, 0.0)
+        n_ev = _event(ev, n_ev, tg, 3.0, d, 0.0)
+        if state == 1.0:
+            n_ev = _event(ev, n_ev, tg, 7.0, gap_n, gap_e)
+        return n_ev
     if speed >= cfg[C_INIT_COAST_SPEED]:
         if state == 0.0:
             misc[M_PEND_MOVING] = 1.0
             misc[M_COAST_T0] = tg
+            for i in range(3):
+                misc[M_COAST_POS + i] = nav[7 + i]
             return _event(ev, n_ev, tg, 5.0, speed, 0.0)
         if state == 1.0 and tg - misc[M_COAST_T0] > cfg[C_INIT_COAST_MAX]:
             misc[M_PEND_MOVING] = 2.0

@@ -394,6 +394,8 @@ class FusionMode:
                     self.smoother.note_coasting_end(float(t_ev))
                 elif code == 3:
                     self.smoother.note_heading_reset(float(t_ev), float(a))
+                elif code == 7:
+                    self.smoother.note_coasting_gap(float(a), float(_b))
         return BlockResult(records=self._records(sol, inn[:counts[0]], bias[:counts[1]]),
                            events=self._events(ev[:counts[2]]))
 
@@ -426,6 +428,10 @@ class FusionMode:
                 events.append((float(t), "init_motion_coasting_end",
                                f"coasting ended without the alignment after {a:.1f} s ({why}): position "
                                "and velocity put onto the fix, GNSS updates resumed"))
+            elif code == 7:
+                events.append((float(t), "init_motion_coasting_gap",
+                               f"the coasting's dead reckoning, turned to the track, missed the fix by "
+                               f"{math.hypot(a, b):.2f} m (N {a:+.2f}, E {b:+.2f})"))
             elif code == 4:
                 events.append((float(t), "gate_bypassed",
                                f"{SOURCE_NAMES.get(int(a), int(a))}: accepted after a streak of rejections "

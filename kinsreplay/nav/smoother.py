@@ -35,7 +35,8 @@ errors carry on) and :meth:`RtsSmoother.apply` does not interpolate across it.  
 alignment's smoothed heading is carried back to the rows before it by rotating them about the
 down axis (the gyros hold the heading relative to the alignment; 1-sigma grows with the
 residual z-gyro bias over the time to it); rows of the coasting interval also get their
-displacement from its start and their velocity rotated.
+displacement from its start and their velocity rotated, and what that still misses at the
+alignment bridged in quadratically in time.
 """
 
 from __future__ import annotations
@@ -127,9 +128,9 @@ def _apply_kernel(t: np.ndarray, sol: np.ndarray, te: np.ndarray, s_plus: np.nda
     ``restart`` (per stored epoch, from :func:`_backward_kernel`): no interpolation from the
     epoch before a reset of the forward trajectory to the one after.
     ``transfer`` = [t_coast, t_reset, delta, heading variance at the reset, index of the first
-    stored epoch at or after t_reset] carries the in-motion heading alignment back to the rows
-    before it (index -1: none); ``anchor`` = [set, lat, lon, h] (in place, kept
-    across calls) is the smoothed position of the last row before the coasting began.
+    stored epoch at or after t_reset, bridge gap N, E m] carries the in-motion heading
+    alignment back to the rows before it (index -1: none); ``anchor`` = [set, lat, lon, h] (in
+    place, kept across calls) is the smoothed position of the last row before the coasting.
     """
     J = te.shape[0]
     e = np.zeros(N_STATES)
@@ -188,12 +189,13 @@ def _apply_kernel(t: np.ndarray, sol: np.ndarray, te: np.ndarray, s_plus: np.nda
         out[k, 18] = math.sqrt(max(vv[ATT + 2], 0.0)) if math.isfinite(sol[k, 18]) else np.nan
         if pre:
             _transfer_back(out, k, tk, t_coast, t_reset, cd, sd, delta, transfer[3],
-                           e[BG + 2] ** 2 + vv[BG + 2], anchor)
+                           e[BG + 2] ** 2 + vv[BG + 2], transfer[5], transfer[6], anchor)
 
 
 @njit(cache=True)
 def _transfer_back(out: np.ndarray, k: int, tk: float, t_coast: float, t_reset: float, cd: float,
-                   sd: float, delta: float, var_head: float, ms_bgz: float, anchor: np.ndarray) -> None:
+                   sd: float, delta: float, var_head: float, ms_bgz: float, gap_n: float, gap_e: float,
+                   anchor: np.ndarray) -> None:
     """Row ``k`` lies before the in-motion heading alignment: rotate it by the alignment's
     heading change ``delta`` (rad) about the down axis.  The heading relative to the alignment
     comes from the gyros, so its variance is the alignment's plus, over the time to it, the
@@ -203,8 +205,10 @@ def _transfer_back(out: np.ndarray, k: int, tk: float, t_coast: float, t_reset: 
     whose write-off at standstill knows the z bias better than the smoother's estimate carried
     back from the motion, so it is not done.)  While coasting (``tk >= t_coast``) the
     displacement from the anchor (the last row before the coasting) and the velocity were
-    dead-reckoned along the wrong heading and are rotated too; before it the GNSS and the
-    stillness held them and they stay."""
+    dead-reckoned along the wrong heading and are rotated too, and what the rotated dead
+    reckoning still misses at the alignment (``gap_n``, ``gap_e``, m) is bridged in with the
+    square of the time since the coasting began (a constant acceleration error); before it the
+    GNSS and the stillness held them and they stay."""
     dtr = t_reset - tk
     head = out[k, 9] + delta
     out[k, 9] = head - 2.0 * math.pi * math.floor(head / (2.0 * math.pi))
@@ -218,12 +222,15 @@ def _transfer_back(out: np.ndarray, k: int, tk: float, t_coast: float, t_reset: 
     RM, RN = radii(anchor[1])
     dn = (out[k, 1] - anchor[1]) * (RM + anchor[3])
     de = (out[k, 2] - anchor[2]) * (RN + anchor[3]) * math.cos(anchor[1])
-    out[k, 1] = anchor[1] + (cd * dn - sd * de) / (RM + anchor[3])
-    out[k, 2] = anchor[2] + (sd * dn + cd * de) / ((RN + anchor[3]) * math.cos(anchor[1]))
+    span = t_reset - t_coast
+    w = (tk - t_coast) / span if span > 0.0 else 1.0
+    out[k, 1] = anchor[1] + (cd * dn - sd * de + w * w * gap_n) / (RM + anchor[3])
+    out[k, 2] = anchor[2] + (sd * dn + cd * de + w * w * gap_e) / ((RN + anchor[3]) * math.cos(anchor[1]))
     vn = out[k, 4]
     ve = out[k, 5]
-    out[k, 4] = cd * vn - sd * ve
-    out[k, 5] = sd * vn + cd * ve
+    dw = 2.0 * w / span if span > 0.0 else 0.0
+    out[k, 4] = cd * vn - sd * ve + dw * gap_n
+    out[k, 5] = sd * vn + cd * ve + dw * gap_e
 
 
 _SOL_FIELDS = ("time_s", "lat_rad", "lon_rad", "alt_m", "vn_mps", "ve_mps", "vd_mps", "roll_rad",
@@ -249,7 +256,8 @@ class RtsSmoother:
         self._var: np.ndarray | None = None
         self._t_coast = math.inf
         self._reset: tuple[float, float] | None = None   # (time s, heading change rad)
-        self._transfer = np.array([math.inf, math.inf, 0.0, 0.0, -1.0])
+        self._transfer = np.array([math.inf, math.inf, 0.0, 0.0, -1.0, 0.0, 0.0])
+        self._gap = np.zeros(2)
         self._anchor = np.zeros(4)
         self._breaks: list[float] = []
         self._restart = np.zeros(0, dtype=np.bool_)
@@ -265,6 +273,11 @@ class RtsSmoother:
         if self._reset is None:
             self._t_coast = math.inf
             self._breaks.append(t)
+
+    def note_coasting_gap(self, north_m: float, east_m: float) -> None:
+        """At the alignment that ended a coasting, the coasting's dead reckoning turned to the
+        track missed the fix by (``north_m``, ``east_m``): :meth:`apply` bridges it."""
+        self._gap[:] = (north_m, east_m)
 
     def note_heading_reset(self, t: float, change_rad: float) -> None:
         """The forward filter aligned its heading in motion at ``t`` (s), by ``change_rad``:
@@ -332,8 +345,10 @@ class RtsSmoother:
         if self._reset is not None and jb < J:
             # the heading the smoother gives the alignment epoch, carried back by the gyros
             t_reset, change = self._reset
+            # the bridge closes on the smoothed position at the alignment, not on the fix
+            gap = self._gap - s_minus[jb, POS:POS + 2] if math.isfinite(self._t_coast) else np.zeros(2)
             self._transfer[:] = (min(self._t_coast, t_reset), t_reset, change - s_minus[jb, ATT + 2],
-                                 var[jb, ATT + 2], jb)
+                                 var[jb, ATT + 2], jb, gap[0], gap[1])
         self._dir.cleanup()
         self._blocks = []
 
