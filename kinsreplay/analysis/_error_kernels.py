@@ -107,15 +107,23 @@ def motion_errors_kernel(sv: np.ndarray, ra: np.ndarray, out: np.ndarray) -> Non
             out[k, 3], out[k, 4], out[k, 5] = a0, a1, a2
 
 
+@njit(cache=True, inline="always")
+def _ned_at(lat: float, lon: float, h: float, lat0: float, lon0: float,
+            h0: float) -> tuple[float, float, float]:
+    """North, east, down (m) of (lat, lon, h) in the NED frame at (lat0, lon0, h0): the exact
+    ECEF difference resolved with C_e^n."""
+    x, y, z = ecef_from_geodetic(lat, lon, h)
+    x0, y0, z0 = ecef_from_geodetic(lat0, lon0, h0)
+    return ned_from_ecef_difference(x - x0, y - y0, z - z0, lat0, lon0)
+
+
 @njit(cache=True)
 def ned_at_origins_kernel(lat: np.ndarray, lon: np.ndarray, h: np.ndarray, lat0: np.ndarray,
                           lon0: np.ndarray, h0: np.ndarray, out: np.ndarray) -> None:
     """North, east, down (m) of each point (lat, lon, h; rad, rad, m) in the NED frame at its own
-    origin (lat0, lon0, h0) into ``out`` (n, 3): the exact ECEF difference resolved with C_e^n."""
+    origin (lat0, lon0, h0) into ``out`` (n, 3)."""
     for k in range(lat.shape[0]):
-        x, y, z = ecef_from_geodetic(lat[k], lon[k], h[k])
-        x0, y0, z0 = ecef_from_geodetic(lat0[k], lon0[k], h0[k])
-        out[k, 0], out[k, 1], out[k, 2] = ned_from_ecef_difference(x - x0, y - y0, z - z0, lat0[k], lon0[k])
+        out[k, 0], out[k, 1], out[k, 2] = _ned_at(lat[k], lon[k], h[k], lat0[k], lon0[k], h0[k])
 
 
 @njit(cache=True)
@@ -129,9 +137,7 @@ def position_errors_kernel(lat: np.ndarray, lon: np.ndarray, h: np.ndarray, ra: 
         if not (math.isfinite(la0) and math.isfinite(lo0) and math.isfinite(h0)):
             out[k, 0] = out[k, 1] = out[k, 2] = out[k, 3] = np.nan
             continue
-        x, y, z = ecef_from_geodetic(lat[k], lon[k], h[k])
-        x0, y0, z0 = ecef_from_geodetic(la0, lo0, h0)
-        n, e, d = ned_from_ecef_difference(x - x0, y - y0, z - z0, la0, lo0)
+        n, e, d = _ned_at(lat[k], lon[k], h[k], la0, lo0, h0)
         out[k, 0] = n
         out[k, 1] = e
         out[k, 2] = d

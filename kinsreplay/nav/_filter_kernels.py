@@ -181,6 +181,7 @@ EV_COLS = 4    # time, code, a, b
 
 @njit(cache=True)
 def _event(ev, n_ev, t, code, a, b):
+    """Append event (t, code, a, b) to ``ev`` if there is room; returns the new count."""
     if n_ev < ev.shape[0]:
         ev[n_ev, 0] = t
         ev[n_ev, 1] = code
@@ -342,12 +343,7 @@ def _update(t, src, m, y, H, r, x, P, active, gates, cfg, misc, gated, inn, n_in
     rejected = False
     if gated and cfg[C_GATING] != 0.0 and nis > gates[k]:
         if misc[M_STREAK] >= cfg[C_MAX_STREAK] and src <= SRC_GNSS_VEL:
-            if n_ev < ev.shape[0]:
-                ev[n_ev, 0] = t
-                ev[n_ev, 1] = 4.0
-                ev[n_ev, 2] = src
-                ev[n_ev, 3] = nis
-                n_ev += 1
+            n_ev = _event(ev, n_ev, t, 4.0, src, nis)
         else:
             rejected = True
     if n_inn < inn.shape[0]:
@@ -360,12 +356,7 @@ def _update(t, src, m, y, H, r, x, P, active, gates, cfg, misc, gated, inn, n_in
             inn[n_inn, 5 + a] = yk[a] if a < k else np.nan
         n_inn += 1
     if rejected:
-        if n_ev < ev.shape[0]:
-            ev[n_ev, 0] = t
-            ev[n_ev, 1] = 2.0
-            ev[n_ev, 2] = src
-            ev[n_ev, 3] = nis
-            n_ev += 1
+        n_ev = _event(ev, n_ev, t, 2.0, src, nis)
         misc[i_rej] += 1.0
         return False, n_inn, n_ev
     x0 = x.copy()
@@ -383,12 +374,7 @@ def _switch(t, new_mode, misc, ev, n_ev):
     old = misc[M_MODE]
     if old != new_mode:
         misc[M_MODE] = new_mode
-        if n_ev < ev.shape[0]:
-            ev[n_ev, 0] = t
-            ev[n_ev, 1] = 1.0
-            ev[n_ev, 2] = new_mode
-            ev[n_ev, 3] = old
-            n_ev += 1
+        n_ev = _event(ev, n_ev, t, 1.0, new_mode, old)
     return n_ev
 
 

@@ -42,16 +42,13 @@ gyro and accelerometer outputs like the full INS/GNSS filter's.
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
 from kinsreplay.errors import ConfigError
 from kinsreplay.nav import _filter_kernels as K  # noqa: N812
 from kinsreplay.nav._error_state import BA, BG
-from kinsreplay.nav._fusion_mode import FusionMode
+from kinsreplay.nav._fusion_mode import DEG, FusionMode
 from kinsreplay.nav.interfaces import InitialState
-
-DEG = math.pi / 180.0
 
 
 class BaroInertialMode(FusionMode):
